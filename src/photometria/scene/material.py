@@ -1,0 +1,43 @@
+"""Materials: the reflection models of SPEC §3 and their coefficients."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from ._checks import boolean, choice, color, number
+
+MODELS = ("lambert", "phong", "blinn-phong")
+
+
+@dataclass(frozen=True)
+class Material:
+    """Reflection coefficients (dimensionless linear RGB) of one reflection model.
+
+    ``model``: "lambert" | "phong" (Phong 1975) | "blinn-phong" (Blinn 1977). ``ka`` ambient
+    (defaults to kd), ``kd`` diffuse, ``ks`` specular, ``p`` the Phong exponent (≥ 0).
+    ``emission`` (nits) makes the object an area light; ``two_sided`` emits from both faces.
+    """
+
+    model: str = "lambert"
+    kd: tuple = (0.8, 0.8, 0.8)
+    ka: Optional[tuple] = None
+    ks: tuple = (0.2, 0.2, 0.2)
+    p: float = 32.0
+    emission: Optional[tuple] = None
+    two_sided: bool = False
+    name: str = ""
+
+    def __post_init__(self):
+        s = object.__setattr__
+        s(self, "model", choice(self.model, "model", MODELS))
+        s(self, "kd", color(self.kd, "kd"))
+        s(self, "ka", self.kd if self.ka is None else color(self.ka, "ka"))
+        s(self, "ks", color(self.ks, "ks"))
+        s(self, "p", number(self.p, "p", lo=0))
+        s(self, "emission", None if self.emission is None else color(self.emission, "emission"))
+        s(self, "two_sided", boolean(self.two_sided, "two_sided"))
+
+    @property
+    def is_emitter(self) -> bool:
+        return self.emission is not None and max(self.emission) > 0
