@@ -33,7 +33,11 @@ class PhotometriaError(ValueError):
         if self.line is None and line is not None:
             self.line = line
         if key_prefix and self.key and not self.key.startswith(key_prefix):
-            self.key = f"{key_prefix}.{self.key}"
+            bare, self.key = self.key, f"{key_prefix}.{self.key}"
+            # "intensity = -1 is out of range" reads "lights[2].intensity = -1 ..." once located,
+            # rather than repeating the key in front of it.
+            if self.message.startswith(bare + " "):
+                self.message = self.key + self.message[len(bare):]
         elif key_prefix and not self.key:
             self.key = key_prefix
         return self

@@ -6,6 +6,7 @@ Each raises :class:`PhotometriaError` naming the key; the TOML loader adds the f
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from numbers import Real
 
 from ..errors import PhotometriaError, one_of
@@ -18,11 +19,17 @@ def number(value, key: str, *, lo=None, hi=None, lo_open=False, hi_open=False, i
     if isinstance(value, bool) or not isinstance(value, Real):
         kind = "an integer" if integer else "a number"
         raise PhotometriaError(f"{key} = {value!r} is not {kind}", kind, key=key)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer literal with hundreds of digits
+        raise PhotometriaError(f"{key} = {value!r} is too large", f"a magnitude <= {LIMIT:g}", key=key) from None
+    # Finiteness first: int(nan) and int(inf) would raise before the integer check could.
+    if not math.isfinite(v):
+        raise PhotometriaError(f"{key} = {value!r} is not a finite number", "a finite number", key=key)
+    if abs(v) > LIMIT:
+        raise PhotometriaError(f"{key} = {value!r} is too large", f"a magnitude <= {LIMIT:g}", key=key)
     if integer and int(value) != value:
         raise PhotometriaError(f"{key} = {value!r} is not an integer", "an integer", key=key)
-    v = float(value)
-    if not math.isfinite(v) or abs(v) > LIMIT:
-        raise PhotometriaError(f"{key} = {value!r} is not a finite number", f"|x| <= {LIMIT:g}", key=key)
     bad = (lo is not None and (v < lo or (lo_open and v == lo))) or (
         hi is not None and (v > hi or (hi_open and v == hi))
     )
@@ -46,7 +53,7 @@ def boolean(value, key: str) -> bool:
 
 def vec3(value, key: str, *, nonzero=False) -> tuple[float, float, float]:
     """Three finite numbers; with nonzero, a vector of non-zero length (a direction)."""
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") or len(value) != 3:
         raise PhotometriaError(f"{key} = {value!r} is not a 3-vector", "[x, y, z]", key=key)
     v = tuple(number(c, key) for c in value)
     if nonzero and math.sqrt(sum(c * c for c in v)) < 1e-12:
@@ -58,7 +65,7 @@ def color(value, key: str, *, nonnegative=True) -> tuple[float, float, float]:
     """A linear RGB triple; a scalar means grey."""
     if isinstance(value, Real) and not isinstance(value, bool):
         value = (value, value, value)
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") or len(value) != 3:
         raise PhotometriaError(f"{key} = {value!r} is not a colour", "[r, g, b] or a number", key=key)
     c = tuple(number(x, key) for x in value)
     if nonnegative and min(c) < 0:

@@ -159,7 +159,8 @@ class AreaLight:
             if dot(n, n) < 1e-24:
                 raise PhotometriaError("u and v are parallel", "a rectangle of non-zero area", key="v")
         if self.shape == "polygon":
-            if self.vertices is None or isinstance(self.vertices, str) or len(self.vertices) < 3:
+            if (self.vertices is None or isinstance(self.vertices, (str, bytes))
+                    or not hasattr(self.vertices, "__len__") or len(self.vertices) < 3):
                 raise PhotometriaError("a polygon needs at least 3 vertices", "vertices = [[x, y, z], ...]", key="vertices")
             s(self, "vertices", tuple(vec3(p, "vertices") for p in self.vertices))
         elif self.vertices is not None:

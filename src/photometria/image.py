@@ -1,0 +1,255 @@
+"""The rendered image, its tone mapping and sRGB encoding, and saving it (SPEC §1, §7, §8).
+
+A renderer's output is linear radiance in nits (cd/m²) per RGB channel. EXR and PFM files hold it
+unchanged; a PNG shows it through ``exposure`` (EV) and a tone map, then the sRGB curve of
+IEC 61966-2-1, rounded to 8 bits.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from .errors import PhotometriaError, did_you_mean, one_of
+from .io.images import WRITERS, atomic_write_all, check_writable
+
+__all__ = ["Image", "srgb_encode", "srgb_decode", "tonemap", "to_srgb8", "aov_to_uint8",
+           "aov_path", "TONEMAPS", "FORMATS"]
+
+TONEMAPS = ("clamp", "reinhard", "aces")
+FORMATS = (".png", ".exr", ".pfm")
+
+# IEC 61966-2-1 constants: the linear segment ends at 0.0031308 linear = 0.04045 encoded.
+_LIN_END = 0.0031308
+_ENC_END = 0.04045
+
+
+def _floats(x) -> np.ndarray:
+    # float32 stays float32 (a 16384² image in float64 is 6 GiB); anything else computes in float64.
+    a = np.asarray(x)
+    return a if a.dtype == np.float32 else a.astype(np.float64)
+
+
+def srgb_encode(linear):
+    """sRGB transfer function (IEC 61966-2-1): linear value in [0, 1] → encoded value in [0, 1].
+
+    ``12.92·x`` for x < 0.0031308, else ``1.055·x^(1/2.4) − 0.055``. Elementwise; values outside
+    [0, 1] follow the same formulas (negatives on the linear segment).
+    """
+    x = _floats(linear)
+    # The power is taken of max(x, 0.0031308) so that np.where's unused branch never sees x < 0.
+    curve = 1.055 * np.power(np.maximum(x, _LIN_END), 1.0 / 2.4) - 0.055
+    return np.where(x < _LIN_END, 12.92 * x, curve).astype(x.dtype, copy=False)
+
+
+def srgb_decode(encoded):
+    """Inverse of :func:`srgb_encode`: ``x/12.92`` for x ≤ 0.04045, else ``((x+0.055)/1.055)^2.4``."""
+    x = _floats(encoded)
+    curve = np.power((np.maximum(x, _ENC_END) + 0.055) / 1.055, 2.4)
+    return np.where(x <= _ENC_END, x / 12.92, curve).astype(x.dtype, copy=False)
+
+
+def tonemap(rgb, method: str = "clamp", exposure: float = 0.0):
+    """Map radiance (nits) to display values in [0, 1], elementwise (per channel).
+
+    The input is first multiplied by ``2**exposure`` (exposure in EV, so +1 doubles) and negatives
+    are set to 0. Then:
+
+    - ``"clamp"``: clip to [0, 1] (1 nit = display white).
+    - ``"reinhard"``: ``x / (1 + x)`` (Reinhard et al. 2002, the simple global operator; +inf → 1).
+    - ``"aces"``: Krzysztof Narkowicz's fit of the ACES RRT+ODT curve, "ACES Filmic Tone Mapping
+      Curve" (blog post, 6 January 2016): ``x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14)`` clipped
+      to [0, 1]. The fit is pre-exposed as published (1 maps to about 0.8); it is a luminance-only
+      approximation applied per channel, so it over-saturates bright colours as the original does.
+    """
+    method = one_of(method, TONEMAPS, "tone map", key="tonemap")
+    x = _floats(rgb)
+    x = np.maximum(x * (2.0 ** float(exposure)), 0.0)
+    if method == "clamp":
+        return np.clip(x, 0.0, 1.0)
+    if method == "reinhard":
+        with np.errstate(invalid="ignore"):  # inf/inf, replaced just below
+            y = x / (1.0 + x)
+        return np.where(np.isposinf(x), 1.0, y).astype(x.dtype, copy=False)
+    # The ACES fit reaches 1 at x ≈ 7.24 and stays clipped above, so capping the input at 1e3
+    # changes nothing but keeps x² from overflowing float32 (to inf/inf = NaN).
+    x = np.minimum(x, 1e3)
+    y = (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)
+    return np.clip(y, 0.0, 1.0)
+
+
+def _quantize(v) -> np.ndarray:
+    # round half up: round(255·v) as the usual definition of 8-bit encoding reads
+    return np.floor(np.clip(v, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def to_srgb8(rgb, method: str = "clamp", exposure: float = 0.0) -> np.ndarray:
+    """Radiance → 8-bit sRGB: ``round(255 · srgb_encode(tonemap(rgb, method, exposure)))``, uint8."""
+    return _quantize(srgb_encode(tonemap(rgb, method, exposure)))
+
+
+def _depth_to_grey(depth) -> np.ndarray:
+    d = _floats(depth)
+    finite = np.isfinite(d)
+    out = np.zeros(d.shape, dtype=np.float64)
+    if finite.any():
+        near, far = float(d[finite].min()), float(d[finite].max())
+        if far > near:
+            out[finite] = (far - d[finite]) / (far - near)
+        else:
+            out[finite] = 1.0
+    return _quantize(out)
+
+
+def aov_to_uint8(name: str, array, method: str = "clamp", exposure: float = 0.0) -> np.ndarray:
+    """How an AOV is drawn in a PNG (EXR and PFM hold its values unchanged).
+
+    - ``normal``: ``0.5·n + 0.5`` per component, clipped, no sRGB curve (the usual normal-map look;
+      the values are directions, not light).
+    - ``depth``: a grey image, linear in depth over the finite range of this image: the nearest
+      surface white, the farthest black, +inf (no surface) black; no sRGB curve. A single finite
+      depth is white.
+    - ``albedo``: kd is a reflectance in [0, 1], not a radiance: sRGB-encoded and clipped, with no
+      exposure or tone map, so that it shows the material colours.
+    - any other (``ambient``, ``diffuse``, ``specular``, ``illuminance`` in lux, ...): exactly like
+      the image, through ``exposure``, the tone map and sRGB.
+    """
+    if name == "depth":
+        a = np.asarray(array)
+        return _depth_to_grey(a[..., 0] if a.ndim == 3 else a)
+    if name == "normal":
+        return _quantize(0.5 * _floats(array) + 0.5)
+    if name == "albedo":
+        return _quantize(srgb_encode(np.clip(_floats(array), 0.0, 1.0)))
+    return to_srgb8(array, method, exposure)
+
+
+def aov_path(path, name: str) -> Path:
+    """The file an AOV is saved to beside ``path``: ``out.pfm`` + ``diffuse`` → ``out.diffuse.pfm``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.{name}{path.suffix}")
+
+
+def _check_output_values(name: str, a: np.ndarray) -> None:
+    """NaN never reaches an output, nor infinity except a depth's +inf (SPEC §9).
+
+    Renderers guarantee this, so a violation is a bug (RuntimeError), not bad input.
+    """
+    if name == "depth":
+        bad = np.isnan(a) | np.isneginf(a)
+    else:
+        bad = ~np.isfinite(a)
+    if bad.any():
+        where = np.argwhere(bad)[0]
+        raise RuntimeError(f"bug: {int(bad.sum())} non-finite value(s) in {name!r} "
+                           f"(first at row, column {int(where[0])}, {int(where[1])}); "
+                           "a renderer must never produce NaN or infinity")
+
+
+class Image:
+    """A rendered image: linear radiance plus its AOVs.
+
+    - ``rgb``: float32 H×W×3, linear radiance in nits (cd/m²) per channel; row 0 is the top.
+    - ``aovs``: name → float32 array, H×W×3 (``depth``: H×W, distance along the camera ray in
+      scene units, +inf where nothing is hit).
+    - ``exposure`` (EV) and ``tonemap`` ("clamp", "reinhard" or "aces") shape PNG output and
+      :meth:`to_uint8` only; the render settings give them (defaults 0 and "clamp").
+    """
+
+    def __init__(self, rgb, aovs=None, *, exposure: float = 0.0, tonemap: str = "clamp"):
+        rgb = np.ascontiguousarray(rgb, dtype=np.float32)
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
+            raise PhotometriaError(f"image rgb has shape {rgb.shape}", "an H×W×3 array")
+        self.rgb = rgb
+        self.aovs: dict[str, np.ndarray] = {}
+        for name, a in (aovs or {}).items():
+            a = np.ascontiguousarray(a, dtype=np.float32)
+            if a.ndim == 3 and a.shape[2] == 1:
+                a = a[:, :, 0]
+            if a.shape[:2] != rgb.shape[:2] or not (a.ndim == 2 or a.shape[2] == 3):
+                raise PhotometriaError(f"aov {name!r} has shape {a.shape}",
+                                       f"{rgb.shape[0]}×{rgb.shape[1]}×3 or "
+                                       f"{rgb.shape[0]}×{rgb.shape[1]}", key="aov")
+            self.aovs[str(name)] = a
+        self.exposure = exposure
+        self.tonemap = tonemap
+
+    @property
+    def width(self) -> int:
+        """Width in pixels."""
+        return int(self.rgb.shape[1])
+
+    @property
+    def height(self) -> int:
+        """Height in pixels."""
+        return int(self.rgb.shape[0])
+
+    def __repr__(self) -> str:
+        aovs = ", ".join(self.aovs) or "none"
+        return (f"<photometria.Image {self.width}×{self.height}, aovs: {aovs}, "
+                f"exposure {self.exposure:+g} EV, tonemap {self.tonemap!r}>")
+
+    def _display(self) -> tuple[str, float]:
+        method = one_of(self.tonemap, TONEMAPS, "tone map", key="tonemap")
+        e = self.exposure
+        if isinstance(e, bool) or not isinstance(e, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(e):
+            raise PhotometriaError(f"exposure {e!r} is not a finite number", "a number of EV",
+                                   key="exposure")
+        return method, float(e)
+
+    def to_uint8(self) -> np.ndarray:
+        """The image as shown in a PNG: uint8 H×W×3, tone-mapped and sRGB-encoded."""
+        _check_output_values("rgb", self.rgb)
+        method, exposure = self._display()
+        return to_srgb8(self.rgb, method, exposure)
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes, for Jupyter's rich display."""
+        from PIL import Image as PILImage
+        buf = io.BytesIO()
+        PILImage.fromarray(self.to_uint8()).save(buf, format="PNG")
+        return buf.getvalue()
+
+    def save(self, path, aovs=()) -> list[Path]:
+        """Write the image to ``path`` and each AOV named in ``aovs`` beside it; returns the paths.
+
+        The extension picks the format: ``.png`` (tone-mapped 8-bit sRGB), ``.exr`` or ``.pfm``
+        (float32 linear radiance, unchanged). AOV ``NAME`` goes to ``STEM.NAME.EXT``
+        (:func:`aov_path`; see :func:`aov_to_uint8` for how AOVs look in a PNG). Every name and
+        path is checked before anything is written, and all files are written to temporaries
+        first and renamed only when all succeeded, so each output is whole or absent.
+        Raises PhotometriaError for an unknown extension, an unknown AOV or an unwritable path.
+        """
+        path = Path(path)
+        ext = path.suffix.lower()
+        if ext not in FORMATS:
+            shown = repr(path.suffix) if path.suffix else "(no extension)"
+            raise PhotometriaError(f"unknown output format {shown}", ".png, .exr or .pfm",
+                                   file=path)
+        names = [aovs] if isinstance(aovs, str) else list(aovs)
+        names = list(dict.fromkeys(str(n) for n in names))
+        for name in names:
+            if name not in self.aovs:
+                available = ", ".join(self.aovs) if self.aovs else "none"
+                hint = did_you_mean(name, self.aovs)
+                raise PhotometriaError(f"aov {name!r} is not in this image"
+                                       + (f", {hint}" if hint else ""),
+                                       f"available: {available}", key="aov")
+
+        outputs = [(path, "rgb", self.rgb)] + [(aov_path(path, n), n, self.aovs[n]) for n in names]
+        if ext == ".png":
+            method, exposure = self._display()
+        jobs = []
+        for out, name, arr in outputs:
+            _check_output_values(name, arr)
+            check_writable(out)
+            if ext == ".png":
+                data = (to_srgb8(arr, method, exposure) if name == "rgb"
+                        else aov_to_uint8(name, arr, method, exposure))
+            else:
+                data = arr
+            jobs.append((out, lambda tmp, data=data: WRITERS[ext](tmp, data)))
+        return atomic_write_all(jobs)

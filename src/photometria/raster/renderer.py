@@ -1,0 +1,60 @@
+"""The raster renderer (SPEC §5 ``raster``): z-buffer visibility, then the lecture's local models."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..shading.local import shade_points
+from ..shading.records import REFLECTION_CLASSIC, REFLECTION_NORMALIZED
+from .rasterize import rasterize
+from .resolve import AOV_CHANNELS, resolve
+from .samples import pixel_sample_offsets
+from .shade import assign_points, fill_points
+from .shadows import light_visibility
+
+
+def render_raster(cs, ray_scene, threads: int, progress=None):
+    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays)."""
+    st = cs.settings
+    W, H = st.width, st.height
+    cam = cs.camera
+    tick = progress or (lambda stage: None)
+    sample_off = pixel_sample_offsets(st.samples)
+
+    g = rasterize(cs, W, H, sample_off)
+    tick("rasterize")
+
+    P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
+    sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
+        g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0])
+    X = np.empty((n_points, 3))
+    NS = np.empty((n_points, 3))
+    NO = np.empty((n_points, 3))
+    V = np.empty((n_points, 3))
+    pmat = np.empty(n_points, dtype=np.int32)
+    fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
+                cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
+    tick("shading points")
+
+    if st.shadows:
+        vis = light_visibility(ray_scene, X, NS, NO, cs.lights, cs.extent, threads)
+    else:
+        vis = np.ones((n_points, cs.lights.shape[0]))
+    tick("shadows")
+
+    reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
+    terms = np.empty((n_points, 12))
+    if n_points:
+        shade_points(X, NS, V, pmat, cs.materials, cs.lights, vis, reflection, cs.ambient, terms)
+    tick("shade")
+
+    rgb = np.empty((H, W, 3), dtype=np.float32)
+    chans = np.empty((H, W, 18), dtype=np.float32)
+    depth = np.empty((H, W), dtype=np.float32)
+    background = np.asarray(st.background, dtype=np.float64)
+    resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, cs.tri_shading,
+            cs.tri_material, cs.materials, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, True)
+    tick("resolve")
+    aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)}
+    aovs["depth"] = depth
+    return rgb, aovs

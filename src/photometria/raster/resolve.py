@@ -1,0 +1,87 @@
+"""From shading-point terms to pixels: per sample by the triangle's shading mode, then the box filter.
+
+Phong samples read their own point; flat samples their triangle's; Gouraud samples interpolate
+their three vertex points with the perspective-correct barycentrics (the colours, not the
+normals, are interpolated — that is the difference from Phong shading).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..shading.records import M_KD, SHADING_FLAT, SHADING_PHONG
+from .shade import gouraud_side
+
+# Indices of the resolve output channels; the renderer names them.
+AOV_CHANNELS = ("ambient", "diffuse", "specular", "illuminance", "normal", "albedo")
+
+
+@njit(cache=True, parallel=True)
+def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, tri_shading,
+            tri_material, materials, eye, fwd, ortho, background, rgb, chans, depth, want_chans):
+    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, 18: the AOV_CHANNELS
+    × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit, +inf if none)."""
+    H, W, S = g_tri.shape
+    inv_s = 1.0 / S
+    for j in prange(H):
+        acc = np.zeros(18)
+        for i in range(W):
+            for k in range(18):
+                acc[k] = 0.0
+            miss = 0
+            dsum = 0.0
+            for s in range(S):
+                t = g_tri[j, i, s]
+                if t < 0:
+                    miss += 1
+                    continue
+                b1 = g_b1[j, i, s]
+                b2 = g_b2[j, i, s]
+                b0 = 1.0 - b1 - b2
+                a = F[t, 0]
+                b = F[t, 1]
+                c = F[t, 2]
+                mode = tri_shading[t]
+                if mode == SHADING_PHONG or mode == SHADING_FLAT:
+                    q = sample_point[j, i, s] if mode == SHADING_PHONG else tri_point[t]
+                    for k in range(12):
+                        acc[k] += terms[q, k]
+                    for d in range(3):
+                        acc[12 + d] += NS[q, d]
+                else:
+                    qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
+                    qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]
+                    qc = vert_point[c, gouraud_side(P, F, NG, t, 2, eye, fwd, ortho)]
+                    for k in range(12):
+                        acc[k] += b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
+                    n0 = b0 * NS[qa, 0] + b1 * NS[qb, 0] + b2 * NS[qc, 0]
+                    n1 = b0 * NS[qa, 1] + b1 * NS[qb, 1] + b2 * NS[qc, 1]
+                    n2 = b0 * NS[qa, 2] + b1 * NS[qb, 2] + b2 * NS[qc, 2]
+                    ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+                    if ln > 0.0:
+                        acc[12] += n0 / ln
+                        acc[13] += n1 / ln
+                        acc[14] += n2 / ln
+                m = tri_material[t]
+                for d in range(3):
+                    acc[15 + d] += materials[m, M_KD + d]
+                x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
+                x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
+                x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
+                d0 = x0 - eye[0]
+                d1 = x1 - eye[1]
+                d2 = x2 - eye[2]
+                if ortho:
+                    dsum += d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
+                else:
+                    dsum += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            for d in range(3):
+                rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + miss * background[d]) * inv_s
+            hits = S - miss
+            depth[j, i] = dsum / hits if hits > 0 else np.inf
+            if want_chans:
+                for k in range(18):
+                    chans[j, i, k] = acc[k] * inv_s

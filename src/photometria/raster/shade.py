@@ -1,0 +1,145 @@
+"""Where the raster renderer lights the surface: the shading points of flat, Gouraud and Phong shading.
+
+* flat — one point per visible triangle, at its centroid, with its face normal;
+* Gouraud — one point per vertex of a visible triangle (and per facing: a vertex of triangles
+  that face the eye and of triangles that face away is lit with its normal and with the flipped one);
+* Phong — one point per visible pixel sample, with the interpolated, renormalized normal.
+All points go through the same shadow-ray batch and the same ``shade_points`` call; ``resolve``
+then turns point terms into pixel values (direct for Phong, constant per triangle for flat,
+perspective-correct interpolation of vertex colours for Gouraud).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..shading.lights import light_arrival
+from ..shading.records import M_KD, SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG
+
+
+@njit(cache=True, inline="always")
+def view_vector(x0, x1, x2, eye, fwd, ortho):
+    """v: unit vector from x to the eye; the reverse view direction for an orthographic camera."""
+    if ortho:
+        return -fwd[0], -fwd[1], -fwd[2]
+    d0 = eye[0] - x0
+    d1 = eye[1] - x1
+    d2 = eye[2] - x2
+    d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if d == 0.0:
+        return -fwd[0], -fwd[1], -fwd[2]
+    return d0 / d, d1 / d, d2 / d
+
+
+@njit(cache=True, inline="always")
+def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
+    """1 where triangle t faces away from the eye as seen from its corner c (normals flip), else 0."""
+    k = F[t, c]
+    v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
+    return 1 if NG[t, 0] * v0 + NG[t, 1] * v1 + NG[t, 2] * v2 < 0.0 else 0
+
+
+@njit(cache=True)
+def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts):
+    """Number the shading points: per Phong sample, per flat triangle, per (vertex, side) for Gouraud."""
+    H, W, S = g_tri.shape
+    n_tris = F.shape[0]
+    sample_point = np.full((H, W, S), -1, dtype=np.int64)
+    tri_point = np.full(n_tris, -1, dtype=np.int64)
+    vert_point = np.full((n_verts, 2), -1, dtype=np.int64)
+    vert_material = np.zeros(n_verts, dtype=np.int32)
+    n = 0
+    for j in range(H):
+        for i in range(W):
+            for s in range(S):
+                t = g_tri[j, i, s]
+                if t < 0:
+                    continue
+                mode = tri_shading[t]
+                if mode == SHADING_PHONG:
+                    sample_point[j, i, s] = n
+                    n += 1
+                elif mode == SHADING_FLAT:
+                    if tri_point[t] < 0:
+                        tri_point[t] = n
+                        n += 1
+                else:
+                    for c in range(3):
+                        side = gouraud_side(P, F, NG, t, c, eye, fwd, ortho)
+                        k = F[t, c]
+                        if vert_point[k, side] < 0:
+                            vert_point[k, side] = n
+                            vert_material[k] = tri_material[t]
+                            n += 1
+    return sample_point, tri_point, vert_point, vert_material, n
+
+
+@njit(cache=True, parallel=True)
+def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG, tri_material,
+                eye, fwd, ortho, X, NS, NO, V, pmat):
+    """Position X, shading normal NS, offset normal NO (for shadow rays), view V and material of each point."""
+    H, W, S = g_tri.shape
+    # Phong: per sample.
+    for j in prange(H):
+        for i in range(W):
+            for s in range(S):
+                q = sample_point[j, i, s]
+                if q < 0:
+                    continue
+                t = g_tri[j, i, s]
+                b1 = g_b1[j, i, s]
+                b2 = g_b2[j, i, s]
+                b0 = 1.0 - b1 - b2
+                a = F[t, 0]
+                b = F[t, 1]
+                c = F[t, 2]
+                n0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
+                n1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
+                n2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+                ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+                g0 = NG[t, 0]
+                g1 = NG[t, 1]
+                g2 = NG[t, 2]
+                if ln > 0.0:
+                    n0 /= ln; n1 /= ln; n2 /= ln
+                else:
+                    n0 = g0; n1 = g1; n2 = g2
+                for d in range(3):
+                    X[q, d] = b0 * P[a, d] + b1 * P[b, d] + b2 * P[c, d]
+                v0, v1, v2 = view_vector(X[q, 0], X[q, 1], X[q, 2], eye, fwd, ortho)
+                sgn = 1.0 if g0 * v0 + g1 * v1 + g2 * v2 >= 0.0 else -1.0
+                NS[q, 0] = sgn * n0; NS[q, 1] = sgn * n1; NS[q, 2] = sgn * n2
+                NO[q, 0] = sgn * g0; NO[q, 1] = sgn * g1; NO[q, 2] = sgn * g2
+                V[q, 0] = v0; V[q, 1] = v1; V[q, 2] = v2
+                pmat[q] = tri_material[t]
+    # Flat: per triangle, at the centroid, with the face normal.
+    for t in prange(F.shape[0]):
+        q = tri_point[t]
+        if q < 0:
+            continue
+        for d in range(3):
+            X[q, d] = (P[F[t, 0], d] + P[F[t, 1], d] + P[F[t, 2], d]) / 3.0
+        v0, v1, v2 = view_vector(X[q, 0], X[q, 1], X[q, 2], eye, fwd, ortho)
+        sgn = 1.0 if NG[t, 0] * v0 + NG[t, 1] * v1 + NG[t, 2] * v2 >= 0.0 else -1.0
+        for d in range(3):
+            NS[q, d] = sgn * NG[t, d]
+            NO[q, d] = sgn * NG[t, d]
+        V[q, 0] = v0; V[q, 1] = v1; V[q, 2] = v2
+        pmat[q] = tri_material[t]
+    # Gouraud: per vertex and side, the vertex normal flipped on the side facing away.
+    for k in prange(vert_point.shape[0]):
+        for side in range(2):
+            q = vert_point[k, side]
+            if q < 0:
+                continue
+            sgn = -1.0 if side == 1 else 1.0
+            for d in range(3):
+                X[q, d] = P[k, d]
+                NS[q, d] = sgn * N[k, d]
+                NO[q, d] = sgn * N[k, d]
+            v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
+            V[q, 0] = v0; V[q, 1] = v1; V[q, 2] = v2
+            pmat[q] = vert_material[k]

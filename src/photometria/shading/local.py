@@ -1,0 +1,73 @@
+"""The local illumination models of the lecture at one shading point (SPEC §3).
+
+``shade_point`` is the single place where ambient, diffuse and specular terms are summed over the
+lights; flat, Gouraud and Phong shading differ only in *where* they call it (centroids, vertices
+or pixels). It writes the three terms separately so the renderer can output them as AOVs.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from .lights import light_arrival
+from .models import INV_PI, specular_lobe, specular_normalization
+from .records import M_KA, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT, REFLECTION_CLASSIC
+
+
+@njit(cache=True)
+def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, lights, vis, reflection, ca, out):
+    """Radiance (nits) leaving x toward v, split into terms.
+
+    ``mat`` is a material record, ``lights`` the light records, ``vis[i]`` the visibility of light i
+    (1 lit, 0 shadowed), ``ca`` the ambient radiance. ``out`` (12 floats) receives
+    ambient·3, diffuse·3, specular·3 and the illuminance Σ E_i·max(0, n·l_i) ·3.
+    Classic: c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe. Normalized: f(l_i, v)·E_i·max(0, n·l_i).
+    """
+    for k in range(12):
+        out[k] = 0.0
+    for c in range(3):
+        out[c] = mat[M_KA + c] * ca[c]
+    model = int(mat[M_MODEL])
+    p = mat[M_P]
+    has_specular = model != MODEL_LAMBERT
+    spec_norm = specular_normalization(model, p)
+    for i in range(lights.shape[0]):
+        if vis[i] <= 0.0:
+            continue
+        lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], x0, x1, x2)
+        cos_l = n0 * lx + n1 * ly + n2 * lz
+        if cos_l <= 0.0:
+            continue  # a light behind the surface contributes nothing, specular included
+        w = vis[i]
+        e0 *= w
+        e1 *= w
+        e2 *= w
+        out[9] += e0 * cos_l
+        out[10] += e1 * cos_l
+        out[11] += e2 * cos_l
+        lobe = 0.0
+        if has_specular:
+            lobe = specular_lobe(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p)
+        if reflection == REFLECTION_CLASSIC:
+            d = cos_l * INV_PI
+            s = lobe * INV_PI
+        else:
+            d = cos_l * INV_PI
+            s = lobe * spec_norm * cos_l
+        out[3] += mat[M_KD] * e0 * d
+        out[4] += mat[M_KD + 1] * e1 * d
+        out[5] += mat[M_KD + 2] * e2 * d
+        out[6] += mat[M_KS] * e0 * s
+        out[7] += mat[M_KS + 1] * e1 * s
+        out[8] += mat[M_KS + 2] * e2 * s
+
+
+@njit(cache=True, parallel=True)
+def shade_points(X, N, V, point_mat, materials, lights, vis, reflection, ca, terms):
+    """shade_point for every row: X, N, V are (P, 3) positions, shading normals and view vectors,
+    ``vis`` (P, n_lights), ``terms`` (P, 12) the output."""
+    for q in prange(X.shape[0]):
+        shade_point(X[q, 0], X[q, 1], X[q, 2], N[q, 0], N[q, 1], N[q, 2], V[q, 0], V[q, 1], V[q, 2],
+                    materials[point_mat[q]], lights, vis[q], reflection, ca, terms[q])

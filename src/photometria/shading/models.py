@@ -1,0 +1,66 @@
+"""Reflection models of SPEC §3, classic and normalized, one small function each.
+
+The specular lobes are Phong's max(0, v·r)^p with r = 2(n·l)n − l (Phong 1975) and Blinn's
+max(0, n·h)^p with h = (v + l)/|v + l| (Blinn 1977). The normalized forms divide by the lobes'
+integrals so the BRDFs conserve energy and are reciprocal: Phong as Lafortune & Willems (1994),
+(p+2)/(2π); Blinn-Phong with the exact factor (p+2)(p+4)/(8π(2^(−p/2)+p)).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .records import MODEL_BLINN_PHONG, MODEL_PHONG
+
+INV_PI = 1.0 / math.pi
+
+
+@njit(cache=True, inline="always")
+def positive_power(x, p):
+    """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (SPEC §3)."""
+    if x <= 0.0:
+        return 0.0
+    return x ** p
+
+
+@njit(cache=True, inline="always")
+def phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
+    """max(0, v·r)^p with the reflection vector r = −l + 2(n·l)n."""
+    ndl2 = 2.0 * (n0 * l0 + n1 * l1 + n2 * l2)
+    r0 = ndl2 * n0 - l0
+    r1 = ndl2 * n1 - l1
+    r2 = ndl2 * n2 - l2
+    return positive_power(v0 * r0 + v1 * r1 + v2 * r2, p)
+
+
+@njit(cache=True, inline="always")
+def blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
+    """max(0, n·h)^p with the halfway vector h = (v + l)/|v + l|; a zero sum gives no specular."""
+    h0 = v0 + l0
+    h1 = v1 + l1
+    h2 = v2 + l2
+    hl = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
+    if hl < 1e-12:
+        return 0.0
+    return positive_power((n0 * h0 + n1 * h1 + n2 * h2) / hl, p)
+
+
+@njit(cache=True, inline="always")
+def specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
+    if model == MODEL_PHONG:
+        return phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
+    if model == MODEL_BLINN_PHONG:
+        return blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def specular_normalization(model, p):
+    """The factor that makes ks·factor·lobe an energy-conserving BRDF (per steradian)."""
+    if model == MODEL_PHONG:
+        return (p + 2.0) / (2.0 * math.pi)
+    if model == MODEL_BLINN_PHONG:
+        return (p + 2.0) * (p + 4.0) / (8.0 * math.pi * (2.0 ** (-0.5 * p) + p))
+    return 0.0

@@ -1,0 +1,63 @@
+"""Ray queries against the scene's triangles through Intel Embree (embreex).
+
+Queries go in batches (wavefront). Embree releases the GIL, so a batch is split across threads to
+keep every core busy; the answer does not depend on the split.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+
+def _embree():
+    from embreex import rtcore_scene
+    from embreex.mesh_construction import TriangleMesh
+    return rtcore_scene, TriangleMesh
+
+
+class RayScene:
+    """The triangles (positions in m, faces as indices) as an Embree scene."""
+
+    def __init__(self, positions: np.ndarray, faces: np.ndarray):
+        rtcore_scene, TriangleMesh = _embree()
+        self.n_triangles = int(faces.shape[0])
+        self._scene = None
+        if self.n_triangles:
+            self._scene = rtcore_scene.EmbreeScene()
+            # Keep the arrays alive as long as the scene: Embree reads them in place.
+            self._vertices = np.ascontiguousarray(positions, dtype=np.float32)
+            self._faces = np.ascontiguousarray(faces, dtype=np.int32)
+            TriangleMesh(self._scene, self._vertices, self._faces)
+
+    def _run(self, origins, directions, tfar, query, threads):
+        n = origins.shape[0]
+        origins = np.ascontiguousarray(origins, dtype=np.float32)
+        directions = np.ascontiguousarray(directions, dtype=np.float32)
+        tfar = np.ascontiguousarray(tfar, dtype=np.float32)
+        threads = max(1, min(int(threads), (n + 4095) // 4096))
+        if threads == 1:
+            return [self._scene.run(origins, directions, dists=tfar, query=query, output=query == "INTERSECT")]
+        bounds = np.linspace(0, n, threads + 1).astype(np.int64)
+        results = [None] * threads
+
+        def work(k):
+            a, b = bounds[k], bounds[k + 1]
+            results[k] = self._scene.run(origins[a:b], directions[a:b], dists=tfar[a:b].copy(), query=query,
+                                         output=query == "INTERSECT")
+
+        pool = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
+        for th in pool:
+            th.start()
+        for th in pool:
+            th.join()
+        return results
+
+    def occluded(self, origins, directions, tfar, threads: int = 1) -> np.ndarray:
+        """True where something lies on the segment origin + t·direction, 0 < t < tfar."""
+        n = origins.shape[0]
+        if self._scene is None or n == 0:
+            return np.zeros(n, dtype=bool)
+        parts = self._run(origins, directions, tfar, "OCCLUDED", threads)
+        return np.concatenate([np.asarray(p) != -1 for p in parts])
