@@ -32,7 +32,7 @@ class PhotometriaError(ValueError):
             self.file = str(file)
         if self.line is None and line is not None:
             self.line = line
-        if key_prefix and self.key and not self.key.startswith(key_prefix):
+        if key_prefix and self.key and not (self.key == key_prefix or self.key.startswith(key_prefix + ".")):
             bare, self.key = self.key, f"{key_prefix}.{self.key}"
             # "intensity = -1 is out of range" reads "lights[2].intensity = -1 ..." once located,
             # rather than repeating the key in front of it.
@@ -64,7 +64,12 @@ def warn(message: str) -> None:
 
 def did_you_mean(word: str, choices) -> str:
     """' (did you mean "x"?)'-style hint, or '' when nothing is close."""
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    word, choices = str(word), [str(c) for c in choices]
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if not close:
+        # Abbreviations ("ortho") and a different case ("Phong") are too short or too far for difflib.
+        close = [c for c in choices if c.lower() == word.lower()] or \
+                [c for c in choices if len(word) >= 3 and c.lower().startswith(word.lower())][:1]
     return f'did you mean "{close[0]}"?' if close else ""
 
 

@@ -12,6 +12,9 @@ from .image import Image
 from .scene import Scene
 
 
+AOV_NAMES = ("ambient", "diffuse", "specular", "normal", "depth", "albedo", "illuminance")
+
+
 def thread_count(requested) -> int:
     available = numba.config.NUMBA_NUM_THREADS
     n = requested or os.cpu_count() or 1

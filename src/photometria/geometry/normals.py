@@ -21,9 +21,54 @@ WEIGHTINGS = ("angle", "area", "uniform")
 
 
 def _as_arrays(V, F):
-    V = np.asarray(V, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    V = np.ascontiguousarray(np.asarray(V, dtype=np.float64).reshape(-1, 3))
+    F = np.ascontiguousarray(np.asarray(F, dtype=np.int64).reshape(-1, 3))
     return V, F
+
+
+@njit(cache=True)
+def _face_kernel(V, F, want_angles):
+    """Per triangle: unit normal (zero if degenerate), |(b-a) × (c-a)| (twice the area) and,
+    if asked, the interior angle at each corner (radians)."""
+    m = F.shape[0]
+    fn = np.zeros((m, 3))
+    area2 = np.zeros(m)
+    angles = np.zeros((m, 3)) if want_angles else np.zeros((0, 3))
+    for t in range(m):
+        a, b, c = F[t, 0], F[t, 1], F[t, 2]
+        e1x, e1y, e1z = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+        e2x, e2y, e2z = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+        nx = e1y * e2z - e1z * e2y
+        ny = e1z * e2x - e1x * e2z
+        nz = e1x * e2y - e1y * e2x
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        area2[t] = length
+        if length > 0.0:
+            fn[t, 0] = nx / length
+            fn[t, 1] = ny / length
+            fn[t, 2] = nz / length
+        if want_angles:
+            # atan2(|u × w|, u · w) for each corner: |u × w| is the same doubled area at every
+            # corner, and atan2 stays accurate near 0 and π where acos loses digits.
+            e3x, e3y, e3z = V[c, 0] - V[b, 0], V[c, 1] - V[b, 1], V[c, 2] - V[b, 2]
+            angles[t, 0] = np.arctan2(length, e1x * e2x + e1y * e2y + e1z * e2z)
+            angles[t, 1] = np.arctan2(length, -(e1x * e3x + e1y * e3y + e1z * e3z))
+            angles[t, 2] = np.arctan2(length, e2x * e3x + e2y * e3y + e2z * e3z)
+    return fn, area2, angles
+
+
+@njit(cache=True)
+def _scatter_kernel(F, fn, w, n_vertices):
+    """acc[v] = Σ over corners at v of w[corner] · fn[face of corner]."""
+    acc = np.zeros((n_vertices, 3))
+    for t in range(F.shape[0]):
+        for k in range(3):
+            v = F[t, k]
+            wk = w[t, k]
+            acc[v, 0] += wk * fn[t, 0]
+            acc[v, 1] += wk * fn[t, 1]
+            acc[v, 2] += wk * fn[t, 2]
+    return acc
 
 
 def _normalize_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -37,37 +82,29 @@ def face_normals(V, F) -> np.ndarray:
     """Unit geometric normals ``(b - a) × (c - a)`` of each triangle, (M, 3); zero for a
     degenerate (zero-area) triangle."""
     V, F = _as_arrays(V, F)
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    n, _ = _normalize_rows(np.cross(b - a, c - a))
-    return n
+    return _face_kernel(V, F, False)[0]
 
 
 def corner_angles(V, F) -> np.ndarray:
-    """Interior angle (radians) of each triangle at each of its corners, (M, 3).
-
-    atan2(|e1 × e2|, e1 · e2) is accurate for angles near 0 and π, where acos of the normalized
-    dot product loses digits. A degenerate triangle's angles are 0 or π, never NaN.
-    """
+    """Interior angle (radians) of each triangle at each of its corners, (M, 3). A degenerate
+    triangle's angles are 0 or π, never NaN."""
     V, F = _as_arrays(V, F)
-    P = V[F]  # (M, 3 corners, 3 coordinates)
-    out = np.empty(F.shape, dtype=np.float64)
-    for k in range(3):
-        e1 = P[:, (k + 1) % 3] - P[:, k]
-        e2 = P[:, (k + 2) % 3] - P[:, k]
-        cr = np.cross(e1, e2)
-        out[:, k] = np.arctan2(np.sqrt(np.einsum("ij,ij->i", cr, cr)), np.einsum("ij,ij->i", e1, e2))
-    return out
+    return _face_kernel(V, F, True)[2]
 
 
-def _corner_weights(V, F, fn_raw_length: np.ndarray, weighting: str) -> np.ndarray:
-    """Weight of each corner's face normal in its vertex's normal, (M, 3)."""
+def _face_data(V, F, weighting: str):
+    """Unit face normals, doubled areas and the weight of each corner's face normal in its
+    vertex's normal, (M, 3)."""
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"unknown normal weighting {weighting!r} (expected one of {', '.join(WEIGHTINGS)})")
+    fn, area2, angles = _face_kernel(V, F, weighting == "angle")
     if weighting == "angle":
-        return corner_angles(V, F)
-    if weighting == "area":
-        return np.repeat((0.5 * fn_raw_length)[:, None], 3, axis=1)
-    if weighting == "uniform":
-        return np.ones(F.shape, dtype=np.float64)
-    raise ValueError(f"unknown normal weighting {weighting!r} (expected one of {', '.join(WEIGHTINGS)})")
+        w = angles
+    elif weighting == "area":
+        w = np.repeat((0.5 * area2)[:, None], 3, axis=1)
+    else:
+        w = np.ones(F.shape, dtype=np.float64)
+    return fn, area2, w
 
 
 def vertex_normals(V, F, weighting: str = "angle") -> np.ndarray:
@@ -75,24 +112,17 @@ def vertex_normals(V, F, weighting: str = "angle") -> np.ndarray:
 
     ``weighting`` is "angle" (default), "area" or "uniform" (see the module docstring). Where the
     sum vanishes (faces that cancel, e.g. a two-sided sheet), a vertex takes the normal of one of
-    its faces; a vertex no valid face uses keeps a zero normal.
+    its faces; a vertex that no valid face uses keeps a zero normal.
     """
     V, F = _as_arrays(V, F)
-    n_v = V.shape[0]
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    fn, raw_len = _normalize_rows(np.cross(b - a, c - a))
-    w = _corner_weights(V, F, raw_len, weighting)
-    idx = F.ravel()
-    wc = w.ravel()
-    fn_c = np.repeat(fn, 3, axis=0)  # each corner's face normal, corner order = F.ravel() order
-    # bincount is a fast scatter-add (np.add.at is several times slower).
-    acc = np.stack([np.bincount(idx, weights=wc * fn_c[:, k], minlength=n_v) for k in range(3)], axis=1)
+    fn, area2, w = _face_data(V, F, weighting)
+    acc = _scatter_kernel(F, fn, np.ascontiguousarray(w), V.shape[0])
     out, length = _normalize_rows(acc)
     bad = length <= 1e-300
     if bad.any():
         # Fallback: any incident non-degenerate face's normal (the last one written wins).
         fallback = np.zeros_like(out)
-        good = raw_len > 0
+        good = area2 > 0
         fallback[F[good].ravel()] = np.repeat(fn[good], 3, axis=0)
         out[bad] = fallback[bad]
     return out
@@ -189,9 +219,8 @@ def crease_split(V, F, crease_angle_deg: float = 60.0, weighting: str = "angle")
     """
     V, F = _as_arrays(V, F)
     n_v = V.shape[0]
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    fn, raw_len = _normalize_rows(np.cross(b - a, c - a))
-    w = _corner_weights(V, F, raw_len, weighting).ravel()
+    fn, _, w = _face_data(V, F, weighting)
+    w = w.ravel()
     corner_vertex = F.ravel()
     order = np.argsort(corner_vertex, kind="stable")
     starts = np.zeros(n_v + 1, dtype=np.int64)

@@ -254,8 +254,9 @@ class _Loader:
         return PhotometriaError(message, expected, file=self.file, line=self.scan.line_of(path),
                                 key=_show_key(path))
 
-    def warn(self, path, message):
-        line = self.scan.line_of(path)
+    def warn(self, path, message, at=()):
+        """Warn about the table at path, on the line of its key ``at`` where given."""
+        line = self.scan.line_of(tuple(path) + tuple(at))
         where = self.file + (f":{line}" if line is not None else "")
         warn(f"{where}: {_show_key(path)}: {message}")
 
@@ -282,19 +283,22 @@ class _Loader:
 
     # -- tables -------------------------------------------------------------------------------
     def load(self, data: dict) -> Scene:
-        for k in data:
+        # Tables in the order the file has them, so that the first error reported is the first
+        # in the file; material names are checked once all materials are known.
+        built = {}
+        for k, value in data.items():
             if k not in TABLES:
-                self.unknown_top_level(k, data[k])
-        render = self.render(data.get("render", {}))
-        camera = self.camera(data.get("camera", {}))
-        ambient = None
-        if "ambient" in data:
-            t = self.table(data["ambient"], ("ambient",), "[ambient]")
-            self.check_keys(t, ("ambient",), AMBIENT_KEYS, "[ambient]")
-            ambient = self.build(AmbientLight, ("ambient",), **t)
-        lights = self.lights(data.get("lights", []))
-        materials = self.materials(data.get("materials", {}))
-        objects = self.objects(data.get("objects", []), materials)
+                self.unknown_top_level(k, value)
+            built[k] = getattr(self, k)(value)
+        render = built.get("render") or self.render({})
+        camera = built.get("camera") or self.camera({})
+        ambient = built.get("ambient")
+        lights = built.get("lights", [])
+        materials = built.get("materials", {})
+        objects = built.get("objects", [])
+        for i, obj in enumerate(objects):
+            if isinstance(obj.material, str):
+                self.material_name(obj.material, ("objects", i, "material"), materials)
         if render.reflection == "normalized" or render.renderer == "path":
             for name, m in materials.items():
                 self.energy(("materials", name), m)
@@ -319,6 +323,11 @@ class _Loader:
                          + (f", {hint}" if hint else ""),
                          "one of [camera], [render], [ambient], [[lights]], [materials.NAME], [[objects]]")
 
+    def ambient(self, t) -> AmbientLight:
+        t = self.table(t, ("ambient",), "[ambient]")
+        self.check_keys(t, ("ambient",), AMBIENT_KEYS, "[ambient]")
+        return self.build(AmbientLight, ("ambient",), **t)
+
     def render(self, t) -> RenderSettings:
         t = self.table(t, ("render",), "[render]")
         self.check_keys(t, ("render",), RENDER_KEYS, "[render]")
@@ -329,9 +338,11 @@ class _Loader:
         self.check_keys(t, ("camera",), CAMERA_KEYS, "[camera]")
         cam = self.build(Camera, ("camera",), **t)
         if cam.projection == "orthographic" and "fov" in t:
-            self.warn(("camera", "fov"), 'fov does nothing for projection = "orthographic" (height sets its view)')
+            self.warn(("camera",), 'fov does nothing for projection = "orthographic" (height sets its view)',
+                      at=("fov",))
         if cam.projection == "perspective" and "height" in t:
-            self.warn(("camera", "height"), 'height does nothing for projection = "perspective" (fov sets its view)')
+            self.warn(("camera",), 'height does nothing for projection = "perspective" (fov sets its view)',
+                      at=("height",))
         return cam
 
     def lights(self, arr) -> list:
@@ -372,25 +383,26 @@ class _Loader:
         if m.model == "lambert":
             idle = [k for k in ("ks", "p") if k in t]
             if idle:
-                self.warn(path + (idle[0],), f'{" and ".join(idle)} do{"es" if len(idle) == 1 else ""} '
-                          f'nothing for model = "lambert" (they apply to ' + " and ".join(MODELS[1:]) + ")")
+                self.warn(path, f'{" and ".join(idle)} do{"es" if len(idle) == 1 else ""} '
+                          f'nothing for model = "lambert" (they apply to ' + " and ".join(MODELS[1:]) + ")",
+                          at=(idle[0],))
         if "two_sided" in t and m.emission is None:
-            self.warn(path + ("two_sided",), "two_sided does nothing without emission")
+            self.warn(path, "two_sided does nothing without emission", at=("two_sided",))
         return m
 
     def energy(self, path, m: Material):
         """Warn where a material reflects more than it receives under normalized reflection."""
         total = m.kd if m.model == "lambert" else tuple(d + s for d, s in zip(m.kd, m.ks))
-        if max(total) > 1:
+        if max(total) > 1 + 1e-9:  # kd = 0.6, ks = 0.4 must not warn for a rounding error
             what = "kd" if m.model == "lambert" else "kd + ks"
             self.warn(path, f"{what} > 1 is not energy-conserving under normalized reflection")
 
-    def objects(self, arr, materials) -> list:
+    def objects(self, arr) -> list:
         if not isinstance(arr, list) or not all(isinstance(x, dict) for x in arr):
             raise self.error(("objects",), "objects is not an array of tables", "[[objects]] tables")
-        return [self.object(t, ("objects", i), materials) for i, t in enumerate(arr)]
+        return [self.object(t, ("objects", i)) for i, t in enumerate(arr)]
 
-    def object(self, t, path, materials) -> Object:
+    def object(self, t, path) -> Object:
         shape = None
         if "shape" in t:
             shape = self.build(choice, path, value=t["shape"], key="shape", choices=SHAPES)
@@ -413,30 +425,35 @@ class _Loader:
                 what = f'an object of shape "{shape}"' if shape else "an object"
                 self.check_keys({k: v}, path, OBJECT_KEYS + tuple(sizes), what)
         if "material" in kw:
-            kw["material"] = self.object_material(kw["material"], path + ("material",), materials)
+            kw["material"] = self.object_material(kw["material"], path + ("material",))
+        if "name" in kw and not isinstance(kw["name"], str):
+            raise self.error(path + ("name",), f"{_show_key(path + ('name',))} = {kw['name']!r} is not a string",
+                             'name = "..."')
         if "mesh" in kw and "shape" not in kw:
             self.mesh_file(kw["mesh"], path + ("mesh",))
         obj = self.build(Object, path, params=params, **kw)
         normals = obj.normals
         if "crease_angle" in t and normals != "auto":
-            self.warn(path + ("crease_angle",), f'crease_angle does nothing with normals = "{normals}" '
-                      '(it splits computed normals for "auto")')
+            self.warn(path, f'crease_angle does nothing with normals = "{normals}" '
+                      '(it splits computed normals for "auto")', at=("crease_angle",))
         if "normal_weighting" in t and normals == "face":
-            self.warn(path + ("normal_weighting",), 'normal_weighting does nothing with normals = "face"')
+            self.warn(path, 'normal_weighting does nothing with normals = "face"', at=("normal_weighting",))
         return obj
 
-    def object_material(self, value, path, materials):
+    def object_material(self, value, path):
         if isinstance(value, dict):
             return self.material(value, path)
         if isinstance(value, str):
-            if value not in materials:
-                hint = did_you_mean(value, materials)
-                raise self.error(path, f'{_show_key(path)} = "{value}" is not a defined material'
-                                 + (f", {hint}" if hint else ""),
-                                 "a name defined by a [materials.NAME] table, or an inline table {kd = ...}")
             return value
         raise self.error(path, f"{_show_key(path)} = {value!r} is neither a material name nor a table",
                          'material = "NAME" or material = {kd = ...}')
+
+    def material_name(self, value, path, materials):
+        if value not in materials:
+            hint = did_you_mean(value, materials)
+            raise self.error(path, f'{_show_key(path)} = "{value}" is not a defined material'
+                             + (f", {hint}" if hint else ""),
+                             "a name defined by a [materials.NAME] table, or an inline table {kd = ...}")
 
     def mesh_file(self, value, path):
         if not isinstance(value, str):
@@ -446,7 +463,7 @@ class _Loader:
                              "a file ending in " + ", ".join(MESH_SUFFIXES))
         full = self.base_dir / value
         if not full.is_file():
-            raise self.error(path, f'{_show_key(path)} = "{value}": no such file {str(full)!r}',
+            raise self.error(path, f'{_show_key(path)} = "{value}": no such file {full}',
                              "a mesh file, relative to the scene file's folder")
 
 

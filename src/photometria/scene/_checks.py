@@ -25,7 +25,8 @@ def number(value, key: str, *, lo=None, hi=None, lo_open=False, hi_open=False, i
         raise PhotometriaError(f"{key} = {value!r} is too large", f"a magnitude <= {LIMIT:g}", key=key) from None
     # Finiteness first: int(nan) and int(inf) would raise before the integer check could.
     if not math.isfinite(v):
-        raise PhotometriaError(f"{key} = {value!r} is not a finite number", "a finite number", key=key)
+        raise PhotometriaError(f"{key} = {value!r} is not a finite number",
+                               f"a finite number of magnitude <= {LIMIT:g}", key=key)
     if abs(v) > LIMIT:
         raise PhotometriaError(f"{key} = {value!r} is too large", f"a magnitude <= {LIMIT:g}", key=key)
     if integer and int(value) != value:

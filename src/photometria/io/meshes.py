@@ -1,0 +1,634 @@
+"""Mesh files: ``.obj`` (with its ``.mtl``), ``.ply``, ``.stl``, ``.glb`` and ``.gltf`` (SPEC §6, §9).
+
+:func:`load_mesh` returns one :class:`MeshPart` per material (OBJ) or per placed primitive (glTF),
+with the triangles checked as SPEC §9 asks: a missing or unreadable file, a NaN or infinite
+vertex, a face index out of range and a mesh with no valid triangle raise
+:class:`PhotometriaError` naming the file; degenerate triangles (zero area or a repeated index)
+are dropped with a warning. :func:`clean_mesh` is that check, shared with meshes built in code.
+
+OBJ has its own small parser here rather than trimesh's: it keeps the file's vertex order and
+its ``vn`` normals exactly, resolves negative (relative) indices, reports the line of a bad entry,
+and reads every MTL key photometria maps (trimesh keeps colours as 8-bit and ``Ke``/``illum`` only
+as strings). PLY, STL and glTF go through trimesh with ``process=False``, which keeps their
+vertices and normals as stored; glTF node transforms are applied here.
+
+Material mapping (into :class:`photometria.scene.Material`):
+
+- MTL ``Kd`` → kd, ``Ka`` → ka, ``Ks`` → ks, ``Ns`` → p, ``Ke`` (if any channel > 0) → emission
+  (nits). ``illum`` 0 or 1 → "lambert", 2 and higher → "blinn-phong". Without ``illum``, a
+  material is "blinn-phong" if it has a non-zero ``Ks`` and "lambert" otherwise. Missing keys take
+  Material's defaults. Texture maps are ignored (with a warning).
+- glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
+  material; ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits).
+  Metallic, roughness and textures are ignored.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from ..errors import PhotometriaError, warn
+from ..scene.material import Material
+
+FORMATS = (".obj", ".ply", ".stl", ".glb", ".gltf")
+_EXPECTED_FORMAT = "a .obj, .ply, .stl, .glb or .gltf file"
+LIMIT = 1e15  # SPEC §9: no coordinate beyond this magnitude
+
+
+@dataclass
+class MeshPart:
+    """One piece of a mesh file with one material.
+
+    ``vertices`` (N, 3) float64 (the file's units, metres for glTF), ``faces`` (M, 3) int64
+    counter-clockwise triangles, ``normals`` (N, 3) float64 unit vertex normals only where the file
+    has its own (OBJ ``vn``, PLY ``nx ny nz``, glTF ``NORMAL``), else None; ``material`` the file's
+    material for these faces, or None.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: Optional[np.ndarray] = None
+    material: Optional[Material] = None
+    name: str = ""
+
+
+# --------------------------------------------------------------------------- validation
+
+def _plural(n: int, word: str, many: Optional[str] = None) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {many or word + 's'}"
+
+
+def check_vertices(V: np.ndarray, *, source=None, key=None, what: str = "vertex", base: int = 0, lines=None) -> None:
+    """Raise PhotometriaError at the first non-finite or over-large (> 1e15) row of ``V``.
+
+    ``base`` is the number of the first row in messages (1 for OBJ); ``lines`` optionally gives
+    each row's line in the file.
+    """
+    finite = np.isfinite(V).all(axis=1)
+    big = np.zeros(len(V), dtype=bool)
+    big[finite] = (np.abs(V[finite]) > LIMIT).any(axis=1)
+    bad = ~finite | big
+    if not bad.any():
+        return
+    i = int(np.argmax(bad))
+    row = V[i]
+    if np.isnan(row).any():
+        msg = f"{what} {i + base} is NaN"
+    elif not np.isfinite(row).all():
+        msg = f"{what} {i + base} is infinite"
+    else:
+        msg = f"{what} {i + base} has a coordinate beyond {LIMIT:g} in magnitude"
+    raise PhotometriaError(msg, f"finite coordinates, |x| <= {LIMIT:g}", file=source,
+                           line=None if lines is None else int(lines[i]), key=key)
+
+
+def check_indices(F: np.ndarray, n_vertices: int, *, source=None, key=None, number_faces: bool = True) -> None:
+    """Raise PhotometriaError at the first face index outside 0..n_vertices-1 (``number_faces``:
+    say which face, where the face numbers mean something to the user)."""
+    bad = (F < 0) | (F >= n_vertices)
+    if bad.any():
+        j = int(np.argmax(bad.any(axis=1)))
+        idx = int(F[j][bad[j]][0])
+        which = f"face {j}" if number_faces else "a face"
+        raise PhotometriaError(f"{which} refers to vertex {idx}, out of range ({_plural(n_vertices, 'vertex', 'vertices')})",
+                               f"vertex indices 0..{n_vertices - 1}" if n_vertices else "vertices for the faces",
+                               file=source, key=key)
+
+
+def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Boolean mask of degenerate triangles: a repeated index, or an area so small against the
+    longest edge (|cross| ≤ 1e-12·edge²) that no normal can be computed from it."""
+    rep = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    e1, e2, e3 = b - a, c - a, c - b
+    cr = np.cross(e1, e2)
+    cross_len = np.sqrt(np.einsum("ij,ij->i", cr, cr))
+    longest2 = np.maximum(np.maximum(np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)),
+                          np.einsum("ij,ij->i", e3, e3))
+    return rep | (cross_len <= 1e-12 * longest2)
+
+
+def _compact(V, F, N):
+    """Drop vertices no face uses, keeping the order of the others."""
+    used = np.zeros(len(V), dtype=bool)
+    used[F.ravel()] = True
+    if used.all():
+        return V, F, N
+    remap = np.cumsum(used) - 1
+    return V[used], remap[F], (None if N is None else N[used])
+
+
+def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_empty: bool = False,
+               number_faces: bool = True):
+    """Check a triangle mesh as SPEC §9 asks and drop its degenerate triangles.
+
+    Returns ``(V (N,3) float64, F (M,3) int64, N (N,3) unit float64 or None, dropped)``, with
+    vertices that no remaining face uses removed (the others keep their order). Raises
+    PhotometriaError (``file=source``) for a non-finite vertex or normal, an index out of range, or
+    (unless ``allow_empty``) no valid triangle. Zero-length normals are kept as zero rows, for the
+    caller to replace by computed ones. Does not warn: the caller reports ``dropped`` once per file.
+    """
+    V = np.asarray(vertices, dtype=np.float64)
+    F = np.asarray(faces)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise PhotometriaError(f"vertices have shape {V.shape}", "an (N, 3) array", file=source, key=key)
+    if F.size == 0:
+        F = np.zeros((0, 3), dtype=np.int64)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise PhotometriaError(f"faces have shape {F.shape}", "an (M, 3) array of vertex indices", file=source, key=key)
+    if not np.issubdtype(F.dtype, np.integer):
+        Ff = np.asarray(F, dtype=np.float64)
+        if not np.all(np.isfinite(Ff)) or np.any(Ff != np.round(Ff)):
+            raise PhotometriaError("face indices are not integers", "integer vertex indices", file=source, key=key)
+    F = F.astype(np.int64)
+    check_vertices(V, source=source, key=key)
+    N = None
+    if normals is not None:
+        N = np.asarray(normals, dtype=np.float64)
+        if N.shape != V.shape:
+            raise PhotometriaError(f"normals have shape {N.shape}, vertices {V.shape}", "one normal per vertex",
+                                   file=source, key=key)
+        check_vertices(N, source=source, key=key, what="normal")
+        length = np.sqrt(np.einsum("ij,ij->i", N, N))
+        N = N / np.where(length > 0, length, 1.0)[:, None]
+    check_indices(F, len(V), source=source, key=key, number_faces=number_faces)
+    bad = degenerate_faces(V, F) if len(F) else np.zeros(0, dtype=bool)
+    dropped = int(bad.sum())
+    if dropped:
+        F = F[~bad]
+    if len(F) == 0:
+        if allow_empty:
+            return V[:0], F, (None if N is None else N[:0]), dropped
+        extra = f" (all {_plural(dropped, 'triangle')} degenerate)" if dropped else ""
+        raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area",
+                               file=source, key=key)
+    V, F, N = _compact(V, F, N)
+    return V, F, N, dropped
+
+
+def warn_dropped(source, dropped: int) -> None:
+    """The one warning for a mesh's degenerate triangles (SPEC §9)."""
+    if dropped:
+        warn(f"{source}: dropped {_plural(dropped, 'degenerate triangle')}")
+
+
+# --------------------------------------------------------------------------- entry point
+
+def load_mesh(path) -> list[MeshPart]:
+    """Read a mesh file into its parts (see the module docstring), checked as SPEC §9 asks.
+
+    Every returned part has at least one triangle. Raises PhotometriaError with ``file=path`` on
+    bad input; warns (PhotometriaWarning) about dropped degenerate triangles, a missing MTL file
+    and ignored features.
+    """
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in FORMATS:
+        raise PhotometriaError(f"unknown mesh format {path.suffix or '(no extension)'!r}", _EXPECTED_FORMAT, file=path)
+    if not path.is_file():
+        raise PhotometriaError("mesh file not found" if not path.exists() else "mesh path is not a file",
+                               _EXPECTED_FORMAT, file=path)
+    if ext == ".obj":
+        raw = _load_obj(path)
+    else:
+        raw = _load_with_trimesh(path, ext)
+    parts, dropped = [], 0
+    for V, F, N, material, name, key in raw:
+        # No face numbers in messages here: trimesh renumbers faces when it triangulates, and
+        # OBJ faces were already checked, with their line, while parsing.
+        V, F, N, d = clean_mesh(V, F, N, source=path, key=key, allow_empty=True, number_faces=False)
+        dropped += d
+        if len(F):
+            parts.append(MeshPart(V, F, N, material, name))
+    if not parts:
+        extra = f" (all {_plural(dropped, 'triangle')} degenerate)" if dropped else ""
+        raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area", file=path)
+    warn_dropped(path, dropped)
+    return parts
+
+
+# --------------------------------------------------------------------------- OBJ + MTL
+
+def _read_text(path: Path, what: str) -> str:
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise PhotometriaError(f"cannot read the {what}: {e.strerror or e}", f"a readable {what}", file=path) from None
+    if b"\x00" in data:
+        raise PhotometriaError(f"not a text {what} (binary data)", f"a text {what}", file=path)
+    return data.decode("utf-8", errors="replace")
+
+
+def _logical_lines(text: str):
+    """(line number, stripped content) pairs, comments removed, backslash continuations joined."""
+    pending, pending_no = "", 0
+    for no, line in enumerate(text.splitlines(), start=1):
+        hash_at = line.find("#")
+        if hash_at >= 0:
+            line = line[:hash_at]
+        line = line.strip()
+        if line.endswith("\\"):
+            if not pending:
+                pending_no = no
+            pending += line[:-1] + " "
+            continue
+        if pending:
+            line, no = pending + line, pending_no
+            pending = ""
+        if line:
+            yield no, line
+    if pending.strip():
+        yield pending_no, pending.strip()
+
+
+def _floats(tokens, count: int, path, line: int, what: str) -> list[float]:
+    if len(tokens) < count:
+        raise PhotometriaError(f"{what} has {len(tokens)} of {count} numbers", f"{what} with {count} numbers",
+                               file=path, line=line)
+    try:
+        return [float(t) for t in tokens[:count]]
+    except ValueError:
+        raise PhotometriaError(f"cannot read {what} {' '.join(tokens[:count])!r}", "numbers", file=path, line=line) from None
+
+
+def _load_obj(path: Path):
+    text = _read_text(path, "OBJ file")
+    v_rows, v_lines, vn_rows, vn_lines = [], [], [], []
+    # Faces grouped by material (usemtl), in order of first use: name -> [corner v, corner n, line per triangle]
+    groups: dict = {}
+    current = groups.setdefault(None, ([], [], []))
+    mtllibs: list[tuple[str, int]] = []
+    nv = nn = 0
+    for no, line in _logical_lines(text):
+        tag, _, rest = line.replace("\t", " ").partition(" ")
+        if tag == "v":
+            v_rows.append(_floats(rest.split(), 3, path, no, "vertex"))
+            v_lines.append(no)
+            nv += 1
+        elif tag == "vn":
+            vn_rows.append(_floats(rest.split(), 3, path, no, "normal"))
+            vn_lines.append(no)
+            nn += 1
+        elif tag == "f":
+            toks = rest.split()
+            if len(toks) < 3:
+                raise PhotometriaError(f"a face with {len(toks)} vertices", "f with at least 3 vertices", file=path, line=no)
+            cv, cn = [], []
+            for tok in toks:
+                fields = tok.split("/")
+                try:
+                    vi = int(fields[0])
+                    ni = int(fields[2]) if len(fields) > 2 and fields[2] else None
+                except ValueError:
+                    raise PhotometriaError(f"cannot read face vertex {tok!r}", "v, v/vt, v//vn or v/vt/vn with integer indices",
+                                           file=path, line=no) from None
+                # OBJ counts from 1; negative indices count back from the last vertex read so far.
+                if vi > 0:
+                    vi -= 1
+                elif vi < 0:
+                    vi += nv
+                    if vi < 0:
+                        raise PhotometriaError(f"face index {fields[0]} is out of range ({nv} vertices so far)",
+                                               f"indices 1..{nv} or -1..-{nv}", file=path, line=no)
+                else:
+                    raise PhotometriaError("face index 0", "OBJ indices start at 1", file=path, line=no)
+                if ni is None:
+                    ni = -1
+                elif ni > 0:
+                    ni -= 1
+                elif ni < 0:
+                    ni += nn
+                    if ni < 0:
+                        raise PhotometriaError(f"normal index {fields[2]} is out of range ({nn} normals so far)",
+                                               f"indices 1..{nn} or -1..-{nn}", file=path, line=no)
+                else:
+                    raise PhotometriaError("normal index 0", "OBJ indices start at 1", file=path, line=no)
+                cv.append(vi)
+                cn.append(ni)
+            # Polygons become fans (v0, vk, vk+1), as trimesh and most loaders triangulate them.
+            for k in range(1, len(cv) - 1):
+                current[0].extend((cv[0], cv[k], cv[k + 1]))
+                current[1].extend((cn[0], cn[k], cn[k + 1]))
+                current[2].append(no)
+        elif tag == "usemtl":
+            current = groups.setdefault(rest.strip() or None, ([], [], []))
+        elif tag == "mtllib":
+            if rest.strip():
+                mtllibs.append((rest.strip(), no))
+        # vt, o, g, s, l, p and anything else: not needed for shading.
+
+    V = np.array(v_rows, dtype=np.float64).reshape(-1, 3)
+    check_vertices(V, source=path, base=1, lines=v_lines)
+    VN = np.array(vn_rows, dtype=np.float64).reshape(-1, 3)
+    check_vertices(VN, source=path, what="normal", base=1, lines=vn_lines)
+
+    materials = None
+    if mtllibs:
+        materials = _load_mtllibs(path, mtllibs)
+    elif any(name is not None and groups[name][0] for name in groups):
+        warn(f"{path}: usemtl without a mtllib; using the default material")
+
+    out = []
+    partial_normals = False
+    for name, (cv, cn, tri_lines) in groups.items():
+        if not cv:
+            continue
+        cv = np.asarray(cv, dtype=np.int64)
+        cn = np.asarray(cn, dtype=np.int64)
+        bad = cv >= nv
+        if bad.any():
+            c = int(np.argmax(bad))
+            raise PhotometriaError(f"face index {cv[c] + 1} is out of range ({_plural(nv, 'vertex', 'vertices')})",
+                                   f"indices 1..{nv}", file=path, line=tri_lines[c // 3])
+        bad = cn >= nn
+        if bad.any():
+            c = int(np.argmax(bad))
+            raise PhotometriaError(f"normal index {cn[c] + 1} is out of range ({_plural(nn, 'normal')})",
+                                   f"indices 1..{nn}", file=path, line=tri_lines[c // 3])
+        has_n = cn >= 0
+        if has_n.all():
+            # A vertex used with two different normals becomes two vertices; sorting by (v, vn)
+            # keeps the file's vertex order.
+            key = cv * max(nn, 1) + cn
+            uniq, inv = np.unique(key, return_inverse=True)
+            PV, PN = V[uniq // max(nn, 1)], VN[uniq % max(nn, 1)]
+        else:
+            partial_normals |= bool(has_n.any())
+            uniq, inv = np.unique(cv, return_inverse=True)
+            PV, PN = V[uniq], None
+        F = inv.reshape(-1, 3).astype(np.int64)
+        material = None
+        if name is not None and materials is not None:
+            material = materials.get(name)
+            if material is None:
+                warn(f"{path}: material {name!r} is not in its material library; using the default material")
+        out.append((PV, F, PN, material, name or "", None))
+    if partial_normals:
+        warn(f"{path}: only some faces have vertex normals (vn); computing all of them instead")
+    return out
+
+
+def _find_mtl(obj_path: Path, name: str) -> Optional[Path]:
+    """The MTL file a ``mtllib`` line names: beside the OBJ, else by its bare file name there."""
+    candidates = [obj_path.parent / name, obj_path.parent / Path(name.replace("\\", "/")).name]
+    for c in candidates:
+        if c.is_file():
+            return c
+    return None
+
+
+def _load_mtllibs(obj_path: Path, mtllibs) -> Optional[dict]:
+    """The materials of all named libraries that exist (None if none does: warned once here)."""
+    materials: dict = {}
+    found = False
+    for name, _line in mtllibs:
+        mtl = _find_mtl(obj_path, name)
+        if mtl is None:
+            warn(f"{obj_path}: material library {name!r} not found; using the default material")
+            continue
+        found = True
+        for k, m in parse_mtl(mtl).items():
+            materials.setdefault(k, m)  # the first definition of a name wins, as in most loaders
+    return materials if found else None
+
+
+_MTL_COLOR_KEYS = {"kd": "kd", "ka": "ka", "ks": "ks", "ke": "emission"}
+
+
+def parse_mtl(path) -> dict:
+    """Read an MTL file into ``{name: Material}`` (mapping in the module docstring)."""
+    path = Path(path)
+    text = _read_text(path, "MTL file")
+    entries: list[tuple[str, int, dict]] = []  # (name, line of newmtl, {key: (value, line)})
+    textures: set = set()
+    for no, line in _logical_lines(text):
+        toks = line.split()
+        tag = toks[0].lower()
+        if tag == "newmtl":
+            entries.append((line.replace("\t", " ").partition(" ")[2].strip(), no, {}))
+            continue
+        if not entries:
+            continue
+        fields = entries[-1][2]
+        if tag in _MTL_COLOR_KEYS:
+            args = toks[1:]
+            if args and args[0].lower() in ("spectral", "xyz"):
+                warn(f"{path}:{no}: {toks[0]} {args[0]} is not supported; ignored")
+                continue
+            if len(args) == 0:
+                raise PhotometriaError(f"{toks[0]} has no value", f"{toks[0]} r g b", file=path, line=no)
+            vals = _floats(args, min(3, len(args)), path, no, toks[0])
+            if len(vals) < 3:
+                vals = [vals[0]] * 3
+            fields[tag] = (tuple(vals), no)
+        elif tag in ("ns", "illum"):
+            fields[tag] = (_floats(toks[1:], 1, path, no, toks[0])[0], no)
+        elif tag.startswith("map_") or tag in ("bump", "disp", "decal", "refl"):
+            textures.add(toks[0])
+    if textures:
+        warn(f"{path}: texture maps are ignored ({', '.join(sorted(textures))})")
+    out = {}
+    for name, line, fields in entries:
+        out[name] = _mtl_material(path, name, line, fields)
+    return out
+
+
+def _mtl_material(path: Path, name: str, line: int, fields: dict) -> Material:
+    kw: dict = {"name": name}
+    for tag, dest in _MTL_COLOR_KEYS.items():
+        if tag in fields:
+            kw[dest] = fields[tag][0]
+    if "emission" in kw and max(kw["emission"]) <= 0:
+        del kw["emission"]
+    if "ns" in fields:
+        kw["p"] = fields["ns"][0]
+    if "illum" in fields:
+        illum = fields["illum"][0]
+        kw["model"] = "lambert" if illum < 2 else "blinn-phong"
+    else:
+        kw["model"] = "blinn-phong" if "ks" in fields and max(fields["ks"][0]) > 0 else "lambert"
+    try:
+        return Material(**kw)
+    except PhotometriaError as e:
+        # Point at the line of the offending key where we know it.
+        src = {"kd": "kd", "ka": "ka", "ks": "ks", "emission": "ke", "p": "ns"}.get(e.key or "")
+        at = fields[src][1] if src in fields else line
+        mtl_key = {"kd": "Kd", "ka": "Ka", "ks": "Ks", "emission": "Ke", "p": "Ns"}.get(e.key or "", e.key)
+        e.message = e.message.replace(f"{e.key} =", f"{mtl_key} =", 1) if e.key else e.message
+        e.key = f"material {name!r}"
+        raise e.located(file=path, line=at) from None
+
+
+# --------------------------------------------------------------------------- trimesh formats
+
+def _trimesh_error(path: Path, ext: str, err: Exception) -> PhotometriaError:
+    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    detail = f"{type(err).__name__}: {text}" if text else type(err).__name__
+    return PhotometriaError(f"cannot read the mesh ({detail[:200]})", f"a valid {ext[1:].upper()} file", file=path)
+
+
+def _load_with_trimesh(path: Path, ext: str):
+    import trimesh
+
+    if ext == ".gltf":
+        # A syntax error gets its line here; trimesh would only say that a key is missing.
+        try:
+            json.loads(path.read_bytes().decode("utf-8"))
+        except UnicodeDecodeError:
+            raise PhotometriaError("not a text glTF file", "a JSON .gltf file (or a binary .glb)", file=path) from None
+        except json.JSONDecodeError as e:
+            raise PhotometriaError(f"invalid glTF JSON: {e.msg}", "a JSON .gltf file", file=path, line=e.lineno) from None
+        except OSError as e:
+            raise PhotometriaError(f"cannot read the mesh: {e.strerror or e}", "a readable file", file=path) from None
+    try:
+        if ext in (".gltf", ".glb"):
+            loaded = trimesh.load(str(path), force="scene", process=False)
+        else:
+            loaded = trimesh.load(str(path), force="mesh", process=False)
+    except PhotometriaError:
+        raise
+    except Exception as e:  # trimesh raises many kinds (ValueError, KeyError, struct.error, ...)
+        raise _trimesh_error(path, ext, e) from None
+
+    if ext in (".gltf", ".glb"):
+        return _gltf_parts(path, loaded, ext)
+    if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
+        raise PhotometriaError("the mesh has no valid triangle (no faces in the file)",
+                               "at least one triangle of non-zero area", file=path)
+    V = np.asarray(loaded.vertices, dtype=np.float64)
+    F = np.asarray(loaded.faces, dtype=np.int64)
+    N = None
+    if ext == ".ply":
+        N = _ply_normals(loaded, len(V))
+    elif ext == ".stl":
+        # STL stores three separate corners per triangle; weld exactly equal positions so that
+        # smooth ("vertex"/"auto") normals can see which triangles touch. NaN is checked first
+        # because it never compares equal.
+        check_vertices(V, source=path)
+        V, inv = np.unique(V, axis=0, return_inverse=True)
+        F = inv.reshape(-1)[F]
+    return [(V, F, N, None, path.stem, None)]
+
+
+def _ply_normals(mesh, n_vertices: int):
+    """The PLY's own ``nx ny nz`` vertex properties (trimesh's computed normals don't count)."""
+    raw = (mesh.metadata or {}).get("_ply_raw") or {}
+    vert = raw.get("vertex") or {}
+    data = vert.get("data") or {}
+    try:
+        if all(k in data for k in ("nx", "ny", "nz")):
+            N = np.column_stack([np.asarray(data[k], dtype=np.float64).reshape(-1) for k in ("nx", "ny", "nz")])
+            if N.shape == (n_vertices, 3):
+                return N
+    except (TypeError, ValueError):
+        pass
+    return None
+
+
+def _gltf_json(path: Path, ext: str) -> dict:
+    """The glTF's JSON document (the first chunk of a .glb)."""
+    try:
+        data = path.read_bytes()
+        if ext == ".glb":
+            magic, _version, _length = struct.unpack_from("<4sII", data, 0)
+            chunk_len, chunk_type = struct.unpack_from("<II", data, 12)
+            if magic != b"glTF" or chunk_type != 0x4E4F534A:  # "JSON"
+                return {}
+            data = data[20:20 + chunk_len]
+        doc = json.loads(data.decode("utf-8"))
+        return doc if isinstance(doc, dict) else {}
+    except (OSError, ValueError, struct.error, UnicodeDecodeError):
+        return {}
+
+
+def _gltf_factor_materials(doc: dict) -> dict:
+    """name -> (baseColorFactor rgb, emission rgb) from the glTF JSON, for uniquely named materials."""
+    by_name: dict = {}
+    counts: dict = {}
+    for m in doc.get("materials", []) or []:
+        if not isinstance(m, dict):
+            continue
+        name = m.get("name")
+        counts[name] = counts.get(name, 0) + 1
+        pbr = m.get("pbrMetallicRoughness") or {}
+        base = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
+        emissive = m.get("emissiveFactor", [0.0, 0.0, 0.0])
+        strength = ((m.get("extensions") or {}).get("KHR_materials_emissive_strength") or {}).get("emissiveStrength", 1.0)
+        textured = "baseColorTexture" in pbr or "emissiveTexture" in m
+        try:
+            by_name[name] = (tuple(float(c) for c in base[:3]), tuple(float(c) * float(strength) for c in emissive[:3]), textured)
+        except (TypeError, ValueError):
+            continue
+    return {k: v for k, v in by_name.items() if k is not None and counts[k] == 1}
+
+
+def _gltf_material(tm_material, table: dict, path: Path, notes: set) -> Optional[Material]:
+    if tm_material is None:
+        return None
+    name = getattr(tm_material, "name", None)
+    if name in table:
+        kd, emission, textured = table[name]
+    else:
+        # Not uniquely named in the JSON: trimesh's copy (8-bit colour).
+        base = getattr(tm_material, "baseColorFactor", None)
+        kd = (1.0, 1.0, 1.0) if base is None else tuple(float(c) / 255.0 for c in np.asarray(base).reshape(-1)[:3])
+        em = getattr(tm_material, "emissiveFactor", None)
+        emission = (0.0, 0.0, 0.0) if em is None else tuple(float(c) for c in np.asarray(em).reshape(-1)[:3])
+        textured = getattr(tm_material, "baseColorTexture", None) is not None
+    if textured:
+        notes.add("textures")
+    try:
+        return Material(model="lambert", kd=kd, emission=emission if max(emission) > 0 else None, name=name or "")
+    except PhotometriaError as e:
+        raise e.located(file=path, key_prefix=f"material {name!r}") from None
+
+
+def _gltf_parts(path: Path, scene, ext: str):
+    import trimesh
+
+    from ..geometry.transforms import flip_faces, flips_winding, transform_normals, transform_points
+
+    table = _gltf_factor_materials(_gltf_json(path, ext))
+    notes: set = set()
+    out = []
+    skipped = 0
+    for node in scene.graph.nodes_geometry:
+        T, gname = scene.graph[node]
+        g = scene.geometry.get(gname)
+        if not isinstance(g, trimesh.Trimesh):
+            skipped += 1  # lines or points: nothing to shade
+            continue
+        if len(g.faces) == 0:
+            continue
+        # Only the file's own NORMAL attribute: trimesh keeps it in its cache when it was given,
+        # and computes normals lazily (uncached) otherwise.
+        N = np.asarray(g.vertex_normals, dtype=np.float64) if "vertex_normals" in g._cache else None
+        V = np.asarray(g.vertices, dtype=np.float64)
+        F = np.asarray(g.faces, dtype=np.int64)
+        T = np.asarray(T, dtype=np.float64)
+        # Check before transforming: a NaN would otherwise be reported at the wrong stage.
+        check_vertices(V, source=path)
+        if N is not None:
+            check_vertices(N, source=path, what="normal")
+        if not np.allclose(T, np.eye(4)):
+            V = transform_points(T, V)
+            if N is not None:
+                N = transform_normals(T, N)
+            if flips_winding(T):
+                F = flip_faces(F)
+        material = _gltf_material(getattr(getattr(g, "visual", None), "material", None), table, path, notes)
+        out.append((V, F, N, material, str(node), None))
+    if skipped:
+        warn(f"{path}: skipped {_plural(skipped, 'line or point primitive')}")
+    if "textures" in notes:
+        warn(f"{path}: textures are ignored; using the material's colour factors")
+    if not out:
+        raise PhotometriaError("the mesh has no valid triangle (no triangle primitives in the file)",
+                               "at least one triangle of non-zero area", file=path)
+    return out
