@@ -23,7 +23,7 @@ Frame time is measured around clear + draw + ``ctx.finish()``, after warm-up fra
 read back once, after the timed frames, and is not part of the time.
 
 Usage: ``python bench/peer_llvmpipe.py`` prints the benchmark cases of bench/scenes.py
-(``--help`` for options). Needs moderngl, glcontext, numpy, trimesh and Mesa's EGL + llvmpipe;
+(``--help`` for options; ``--json --case K --save DIR`` is what bench/raster_vs_llvmpipe.py runs). Needs moderngl, glcontext, numpy, trimesh and Mesa's EGL + llvmpipe;
 see bench/README.md. This file is our own code; it is not part of the photometria package.
 """
 
@@ -492,6 +492,17 @@ def write_pfm(path, img):
         fh.write(img.tobytes())
 
 
+def read_pfm(path):
+    """Read a PFM written by :func:`write_pfm` (colour, either byte order) as float32 H×W×3, row 0 at the top."""
+    with open(path, "rb") as fh:
+        if fh.readline().strip() != b"PF":
+            raise ValueError(f"{path}: not a colour PFM")
+        w, h = (int(x) for x in fh.readline().split())
+        scale = float(fh.readline())
+        data = np.frombuffer(fh.read(), dtype="<f4" if scale < 0 else ">f4", count=w * h * 3)
+    return np.ascontiguousarray(data.reshape(h, w, 3)[::-1], dtype=np.float32)
+
+
 def main(argv=None):
     import argparse
     import sys
@@ -508,15 +519,23 @@ def main(argv=None):
     ap.add_argument("--flat-gs", action="store_true",
                     help="also time flat shading through a geometry shader")
     ap.add_argument("--save", metavar="DIR", help="write each image as DIR/<mesh>_<W>x<H>_<shading>.pfm")
+    ap.add_argument("--case", type=int, action="append", metavar="K",
+                    help="only case K of scenes.CASES (0-based; repeatable); default all")
+    ap.add_argument("--json", action="store_true",
+                    help="machine-readable: one JSON object per case on stdout (mesh, width, height, "
+                         "shading, triangles, ms, frames, warmup, target, renderer, image), nothing else")
     args = ap.parse_args(argv)
 
     info = renderer_info()
-    print(f"# {info['renderer']} | {info['version']} | LP_NUM_THREADS={info['LP_NUM_THREADS']} | "
-          f"{'RGBA8' if args.rgba8 else 'RGBA32F'} | median of {args.frames} after {args.warmup} warm-up")
+    if not args.json:
+        print(f"# {info['renderer']} | {info['version']} | LP_NUM_THREADS={info['LP_NUM_THREADS']} | "
+              f"{'RGBA8' if args.rgba8 else 'RGBA32F'} | median of {args.frames} after {args.warmup} warm-up")
     meshes = {}
     cases = list(scenes.CASES)
+    if args.case:
+        cases = [cases[k] for k in args.case]
     if args.flat_gs:
-        cases += [(m, w, h, "flat-gs") for m, w, h, s in scenes.CASES if s == "flat"]
+        cases += [(m, w, h, "flat-gs") for m, w, h, s in cases if s == "flat"]
     for mesh, w, h, shading in cases:
         if mesh not in meshes:
             meshes[mesh] = scenes.build_mesh(mesh)
@@ -524,6 +543,18 @@ def main(argv=None):
         sec, img = render_llvmpipe(v, fcs, nrm, w, h, scenes.CAMERA, scenes.LIGHTS, scenes.MATERIAL,
                                    shading=shading, frames=args.frames, ambient=scenes.AMBIENT,
                                    warmup=args.warmup, float_target=not args.rgba8)
+        path = None
+        if args.save:
+            os.makedirs(args.save, exist_ok=True)
+            path = os.path.join(args.save, f"{mesh}_{w}x{h}_{shading}.pfm")
+            write_pfm(path, img)
+        if args.json:
+            import json
+            print(json.dumps({"mesh": mesh, "width": w, "height": h, "shading": shading, "triangles": len(fcs),
+                              "ms": sec * 1e3, "frames": args.frames, "warmup": args.warmup,
+                              "target": "RGBA8" if args.rgba8 else "RGBA32F", "renderer": info["renderer"],
+                              "LP_NUM_THREADS": info["LP_NUM_THREADS"], "image": path}), flush=True)
+            continue
         line = f"{mesh:11s} {len(fcs):>9,d} tris  {w}x{h}  {shading:8s} {sec * 1e3:8.1f} ms/frame"
         if args.check and shading == "phong":
             ref = reference_sphere(w, h, scenes.CAMERA, scenes.LIGHTS, scenes.MATERIAL, scenes.AMBIENT)
@@ -532,9 +563,6 @@ def main(argv=None):
             line += (f"  | vs exact sphere: coverage {both.sum()}/{(ref.sum(-1) > 0).sum()} px, "
                      f"median rel err {np.median(rel):.2e}, 99th pct {np.percentile(rel, 99):.2e}")
         print(line, flush=True)
-        if args.save:
-            os.makedirs(args.save, exist_ok=True)
-            write_pfm(os.path.join(args.save, f"{mesh}_{w}x{h}_{shading}.pfm"), img)
 
 
 if __name__ == "__main__":

@@ -79,6 +79,38 @@ def test_obj_vertex_normals_are_kept_and_split_where_a_vertex_has_two(tmp_path):
                                                               [[0, 0, 0], [0, 0, 1], [0, 1, 0]]])
 
 
+OBJ_VARIANTS = [
+    QUAD_OBJ,
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf -3/1 -2/1 -1/1\nv 5 5 5\nv 6 5 5\nv 5 6 5\nf -3/-1 -2/1 -1/1\n",
+    "v 0 0 0 1\nv 1 0 0 1\nv 1 1 0 1\nv 0 1 0 1\nvn 0 0 1\nvt 0 0\n"
+    "usemtl a\nf 1/1/1 2/1/1 3/1/1 4/1/1\nusemtl b\nf 1//1 3//1 4//1\nusemtl a\nf -4//-1 -3//-1 -1//-1\n",
+    "  v 0 0 0\n\tv 1 0 0\nv 0 1 0\nv 0 0 1\n# comment\ng grp\ns 1\nf\t1 2 3\nf 1 3 4\nf 1 2 3 4\n",
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nf 1/1 2/2 3/1\n",
+]
+
+
+@pytest.mark.parametrize("text", OBJ_VARIANTS)
+def test_obj_fast_parser_agrees_with_the_line_by_line_one(text):
+    from photometria.io.meshes import _parse_obj_fast, _parse_obj_slow
+
+    fast = _parse_obj_fast(text)
+    slow = _parse_obj_slow(Path("x.obj"), text)
+    assert fast is not None
+    for a, b in zip(fast[:4], slow[:4]):
+        np.testing.assert_array_equal(a, b)
+    assert list(fast[4]) == list(slow[4]) and fast[5] == slow[5]
+    for name in fast[4]:
+        for a, b in zip(fast[4][name], slow[4][name]):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_obj_comments_and_continuations(tmp_path):
+    text = "v 0 0 0 # origin\nv 1 0 \\\n 0\nv 0 1 0\nf 1 2 \\\n 3 # one triangle\n"
+    (part,) = quiet_load(write(tmp_path, "c.obj", text))
+    np.testing.assert_array_equal(part.vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(part.faces, [[0, 1, 2]])
+
+
 def test_obj_partial_normals_are_ignored_with_a_warning(tmp_path):
     text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2 4 3\n"
     with pytest.warns(PhotometriaWarning, match="only some faces"):

@@ -48,6 +48,15 @@ class CompiledScene:
     settings: object           # RenderSettings
     material_list: list = field(default_factory=list)
     extent: float = 1.0        # size of the scene (m), sets ray offsets
+    tri_light: np.ndarray = None     # (M,) int32 area light a triangle emits as, −1 for none
+    area_lights: np.ndarray = None   # (A, AREA_COLS)
+    area_vertices: np.ndarray = None  # (Nv, 3) polygon vertices, counter-clockwise about the normal
+    area_tris: np.ndarray = None     # (T, 3, 3) triangles to sample points on polygons
+    area_tri_cdf: np.ndarray = None  # (T,) cumulative area fraction within each light
+
+    @property
+    def n_area_lights(self) -> int:
+        return 0 if self.area_lights is None else int(self.area_lights.shape[0])
 
     @property
     def n_triangles(self) -> int:
@@ -102,6 +111,168 @@ def pack_light(light) -> np.ndarray:
     raise TypeError(f"not a punctual light: {light!r}")
 
 
+BLACK = Material(kd=0.0, ka=0.0, ks=0.0, name="(area light)")
+DISK_SEGMENTS = 96  # the disk's triangles for visibility: a 96-gon with the disk's area
+
+
+def _luminance(rgb) -> float:
+    return float(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2])
+
+
+def _newell_normal(P: np.ndarray) -> np.ndarray:
+    """Twice the vector area of a polygon (Newell's method): its normal by vertex order."""
+    return np.cross(P, np.roll(P, -1, axis=0)).sum(axis=0)
+
+
+def _ear_clip(P2: np.ndarray) -> list:
+    """Triangles (index triples) of a simple counter-clockwise polygon given in 2-D."""
+    idx = list(range(len(P2)))
+    tris = []
+
+    def cross2(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    guard = 0
+    while len(idx) > 3 and guard < 10000:
+        guard += 1
+        for k in range(len(idx)):
+            a, b, c = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            if cross2(P2[a], P2[b], P2[c]) <= 0:
+                continue
+            if any(cross2(P2[a], P2[b], P2[q]) >= 0 and cross2(P2[b], P2[c], P2[q]) >= 0
+                   and cross2(P2[c], P2[a], P2[q]) >= 0 for q in idx if q not in (a, b, c)):
+                continue
+            tris.append((a, b, c))
+            idx.pop(k)
+            break
+        else:
+            raise PhotometriaError("the polygon is not simple (its edges cross)",
+                                   "vertices of a simple planar polygon", key="vertices")
+    tris.append(tuple(idx))
+    return tris
+
+
+class _AreaMesh:
+    """A [[lights]] area light's triangles as a black surface (it emits and blocks, reflects nothing)."""
+
+    def __init__(self, positions, faces, normal, light_index):
+        self.positions = positions
+        self.faces = faces.astype(np.int32)
+        self.normals = np.tile(normal, (positions.shape[0], 1))
+        self.material = BLACK
+        self.shading = None
+        self.light_index = light_index
+
+
+class AreaLightBuilder:
+    """Collects area-light records: [[lights]] area lights and emitting mesh triangles."""
+
+    def __init__(self):
+        self.records, self.vertices, self.tris, self.cdf = [], [], [], []
+        self.n_vertices = 0
+        self.n_tris = 0
+
+    def _record(self, shape, radiance, two_sided, normal, center, area, polygon=None, tris=None,
+                radius=0.0, e1=(0, 0, 0), e2=(0, 0, 0)) -> int:
+        row = np.zeros(R.AREA_COLS)
+        row[R.A_SHAPE] = shape
+        row[R.A_RADIANCE:R.A_RADIANCE + 3] = radiance
+        row[R.A_TWO_SIDED] = 1.0 if two_sided else 0.0
+        row[R.A_NORMAL:R.A_NORMAL + 3] = normal
+        row[R.A_CENTER:R.A_CENTER + 3] = center
+        row[R.A_RADIUS] = radius
+        row[R.A_E1:R.A_E1 + 3] = e1
+        row[R.A_E2:R.A_E2 + 3] = e2
+        row[R.A_AREA] = area
+        row[R.A_POWER] = math.pi * area * _luminance(radiance) * (2.0 if two_sided else 1.0)
+        if polygon is not None:
+            row[R.A_VERT_START] = self.n_vertices
+            row[R.A_VERT_COUNT] = len(polygon)
+            self.vertices.append(np.asarray(polygon, dtype=np.float64))
+            self.n_vertices += len(polygon)
+        if tris is not None:
+            areas = 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+            row[R.A_TRI_START] = self.n_tris
+            row[R.A_TRI_COUNT] = len(tris)
+            self.tris.append(tris)
+            c = np.cumsum(areas) / areas.sum()
+            c[-1] = 1.0
+            self.cdf.append(c)
+            self.n_tris += len(tris)
+        self.records.append(row)
+        return len(self.records) - 1
+
+    def add_light(self, light: AreaLight) -> _AreaMesh:
+        radiance = np.asarray(light.radiance)
+        if light.shape == "disk":
+            n = _unit(light.normal)
+            helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+            e1 = _unit(np.cross(helper, n))
+            e2 = np.cross(n, e1)
+            c = np.asarray(light.center, dtype=np.float64)
+            k = self._record(R.AREA_DISK, radiance, light.two_sided, n, c, math.pi * light.radius ** 2,
+                             radius=light.radius, e1=e1, e2=e2)
+            # Visibility geometry: a regular polygon with the disk's area, fanned from the centre.
+            phi = 2.0 * math.pi / DISK_SEGMENTS
+            rr = light.radius * math.sqrt(phi / math.sin(phi))
+            ang = np.arange(DISK_SEGMENTS) * phi
+            ring = c + rr * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
+            pos = np.vstack([c[None, :], ring])
+            faces = np.array([[0, 1 + j, 1 + (j + 1) % DISK_SEGMENTS] for j in range(DISK_SEGMENTS)])
+            return _AreaMesh(pos, faces, n, k)
+        if light.shape == "rectangle":
+            c, u, v = (np.asarray(a, dtype=np.float64) for a in (light.center, light.u, light.v))
+            P = np.array([c - u / 2 - v / 2, c + u / 2 - v / 2, c + u / 2 + v / 2, c - u / 2 + v / 2])
+        else:
+            P = np.asarray(light.vertices, dtype=np.float64)
+        vec_area = _newell_normal(P)
+        twice_area = float(np.linalg.norm(vec_area))
+        size = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+        if twice_area <= 1e-12 * max(size, 1e-300) ** 2:
+            raise PhotometriaError("the polygon has no area", "vertices spanning a plane", key="vertices")
+        n = vec_area / twice_area
+        c = P.mean(axis=0)
+        off_plane = float(np.abs((P - c) @ n).max())
+        if off_plane > 1e-6 * size:
+            raise PhotometriaError(f"the polygon is not planar (a vertex is {off_plane:.3g} m off its plane)",
+                                   "planar vertices", key="vertices")
+        # Triangulate in the polygon's own plane (counter-clockwise about n).
+        helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        a1 = _unit(np.cross(helper, n))
+        a2 = np.cross(n, a1)
+        P2 = np.stack([(P - c) @ a1, (P - c) @ a2], axis=1)
+        faces = np.array(_ear_clip(P2), dtype=np.int64)
+        tris = P[faces]
+        k = self._record(R.AREA_POLYGON, radiance, light.two_sided, n, c, 0.5 * twice_area, polygon=P, tris=tris)
+        return _AreaMesh(P, faces, n, k)
+
+    def emitters_of(self, mesh) -> np.ndarray:
+        """The area light of each of the mesh's triangles (−1 where it does not emit)."""
+        m = mesh.faces.shape[0]
+        if isinstance(mesh, _AreaMesh):
+            return np.full(m, mesh.light_index, dtype=np.int32)
+        mat = mesh.material
+        if not mat.is_emitter:
+            return np.full(m, -1, dtype=np.int32)
+        out = np.empty(m, dtype=np.int32)
+        tri_pos = mesh.positions[mesh.faces]
+        for t in range(m):
+            P = tri_pos[t]
+            vec = np.cross(P[1] - P[0], P[2] - P[0])
+            length = float(np.linalg.norm(vec))
+            out[t] = self._record(R.AREA_POLYGON, np.asarray(mat.emission), mat.two_sided, vec / length,
+                                  P.mean(axis=0), 0.5 * length, polygon=P, tris=P[None])
+        return out
+
+    def arrays(self) -> dict:
+        return dict(
+            area_lights=np.ascontiguousarray(np.array(self.records).reshape(-1, R.AREA_COLS)),
+            area_vertices=np.ascontiguousarray(np.concatenate(self.vertices) if self.vertices else np.zeros((0, 3))),
+            area_tris=np.ascontiguousarray(np.concatenate(self.tris) if self.tris else np.zeros((0, 3, 3))),
+            area_tri_cdf=np.ascontiguousarray(np.concatenate(self.cdf) if self.cdf else np.zeros(0)),
+        )
+
+
 def pack_camera(scene: Scene) -> PackedCamera:
     cam = scene.camera
     f, r, u = (np.asarray(a, dtype=np.float64) for a in cam.basis())
@@ -112,10 +283,6 @@ def pack_camera(scene: Scene) -> PackedCamera:
 
 def compile_scene(scene: Scene, settings) -> CompiledScene:
     """Build every object's triangles in world space and pack lights and materials."""
-    area = [i for i, l in enumerate(scene.lights) if isinstance(l, AreaLight)]
-    if area:
-        raise PhotometriaError(f"lights[{area[0] + 1}] is an area light, which this version does not render yet",
-                               "point, spot or directional lights", file=scene.source)
     shading_default = settings.shading
     parts = []
     for i, obj in enumerate(scene.objects):
@@ -124,15 +291,20 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
         except PhotometriaError as e:
             raise e.located(file=scene.source, key_prefix=f"objects[{i + 1}]")
         for mesh in meshes:
-            if mesh.material.is_emitter:
-                raise PhotometriaError(f"objects[{i + 1}] has an emitting material, which this version does not render yet",
-                                       "a material without emission", file=scene.source)
             parts.append((mesh, obj.shading or shading_default))
+    area = AreaLightBuilder()
+    for i, light in enumerate(scene.lights):
+        if isinstance(light, AreaLight):
+            try:
+                parts.append((area.add_light(light), shading_default))
+            except PhotometriaError as e:
+                raise e.located(file=scene.source, key_prefix=f"lights[{i + 1}]")
 
-    materials, material_index, tri_material, tri_shading = [], {}, [], []
+    materials, material_index, tri_material, tri_shading, tri_light = [], {}, [], [], []
     positions, normals, faces = [], [], []
     offset = 0
     for mesh, shading in parts:
+        tri_light.append(area.emitters_of(mesh))
         key = id(mesh.material)
         if key not in material_index:
             material_index[key] = len(materials)
@@ -151,12 +323,14 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
         F = np.ascontiguousarray(np.concatenate(faces), dtype=np.int32)
         tm = np.concatenate(tri_material)
         ts = np.concatenate(tri_shading)
+        tl = np.concatenate(tri_light).astype(np.int32)
     else:
         P = np.zeros((0, 3))
         N = np.zeros((0, 3))
         F = np.zeros((0, 3), dtype=np.int32)
         tm = np.zeros(0, dtype=np.int32)
         ts = np.zeros(0, dtype=np.int8)
+        tl = np.zeros(0, dtype=np.int32)
     if F.shape[0]:
         e1 = P[F[:, 1]] - P[F[:, 0]]
         e2 = P[F[:, 2]] - P[F[:, 0]]
@@ -167,7 +341,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
         ng = np.zeros((0, 3))
 
     mat_rows = np.array([pack_material(m, settings.model) for m in materials]).reshape(-1, R.MATERIAL_COLS)
-    light_rows = np.array([pack_light(l) for l in scene.lights]).reshape(-1, R.LIGHT_COLS)
+    light_rows = np.array([pack_light(l) for l in scene.lights if not isinstance(l, AreaLight)]).reshape(-1, R.LIGHT_COLS)
     ambient = np.asarray(scene.ambient.radiance if scene.ambient else (0.0, 0.0, 0.0), dtype=np.float64)
 
     camera = pack_camera(scene)
@@ -177,10 +351,13 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
     for l in scene.lights:
         if hasattr(l, "position"):
             pts.append(np.asarray(l.position)[None, :])
+    if area.vertices:
+        pts.append(np.concatenate(area.vertices))
     pts = np.concatenate(pts)
     extent = float(max(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)), 1e-6))
 
     return CompiledScene(positions=P, normals=N, faces=F, face_normals=np.ascontiguousarray(ng), tri_material=tm,
                          tri_shading=ts, materials=np.ascontiguousarray(mat_rows),
                          lights=np.ascontiguousarray(light_rows), ambient=ambient, camera=camera,
-                         settings=settings, material_list=materials, extent=extent)
+                         settings=settings, material_list=materials, extent=extent, tri_light=tl,
+                         **area.arrays())

@@ -56,7 +56,7 @@ def _object_parts(obj: Object, scene):
     if obj.mesh is not None:
         return [(p.vertices, p.faces, p.normals, p.material, p.name) for p in load_mesh(scene.resolve(obj.mesh))]
     source = f"object {obj.name!r}" if obj.name else None
-    V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals, source=None, key="vertices")
+    V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals)
     warn_dropped(source or "object", dropped)
     return [(V, F, N, None, obj.name)]
 

@@ -9,7 +9,11 @@ are dropped with a warning. :func:`clean_mesh` is that check, shared with meshes
 OBJ has its own small parser here rather than trimesh's: it keeps the file's vertex order and
 its ``vn`` normals exactly, resolves negative (relative) indices, reports the line of a bad entry,
 and reads every MTL key photometria maps (trimesh keeps colours as 8-bit and ``Ke``/``illum`` only
-as strings). PLY, STL and glTF go through trimesh with ``process=False``, which keeps their
+as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a million triangles);
+anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
+a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
+made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
+different ``vn`` becomes two vertices. PLY, STL and glTF go through trimesh with ``process=False``, which keeps their
 vertices and normals as stored; glTF node transforms are applied here.
 
 Material mapping (into :class:`photometria.scene.Material`):
@@ -27,6 +31,7 @@ from __future__ import annotations
 
 import json
 import struct
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -107,8 +112,11 @@ def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     rep = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     e1, e2, e3 = b - a, c - a, c - b
-    cr = np.cross(e1, e2)
-    cross_len = np.sqrt(np.einsum("ij,ij->i", cr, cr))
+    # The cross product by components: several times faster than np.cross on big arrays.
+    cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    cross_len = np.sqrt(cx * cx + cy * cy + cz * cz)
     longest2 = np.maximum(np.maximum(np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)),
                           np.einsum("ij,ij->i", e3, e3))
     return rep | (cross_len <= 1e-12 * longest2)
@@ -165,7 +173,7 @@ def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_em
     if len(F) == 0:
         if allow_empty:
             return V[:0], F, (None if N is None else N[:0]), dropped
-        extra = f" (all {_plural(dropped, 'triangle')} degenerate)" if dropped else ""
+        extra = f" (its {_plural(dropped, 'triangle')} {'is' if dropped == 1 else 'are all'} degenerate)" if dropped else ""
         raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area",
                                file=source, key=key)
     V, F, N = _compact(V, F, N)
@@ -207,7 +215,7 @@ def load_mesh(path) -> list[MeshPart]:
         if len(F):
             parts.append(MeshPart(V, F, N, material, name))
     if not parts:
-        extra = f" (all {_plural(dropped, 'triangle')} degenerate)" if dropped else ""
+        extra = f" (its {_plural(dropped, 'triangle')} {'is' if dropped == 1 else 'are all'} degenerate)" if dropped else ""
         raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area", file=path)
     warn_dropped(path, dropped)
     return parts
@@ -257,8 +265,8 @@ def _floats(tokens, count: int, path, line: int, what: str) -> list[float]:
         raise PhotometriaError(f"cannot read {what} {' '.join(tokens[:count])!r}", "numbers", file=path, line=line) from None
 
 
-def _load_obj(path: Path):
-    text = _read_text(path, "OBJ file")
+def _parse_obj_slow(path: Path, text: str):
+    """Line by line, for every OBJ (comments, continuations, odd tokens), with exact error lines."""
     v_rows, v_lines, vn_rows, vn_lines = [], [], [], []
     # Faces grouped by material (usemtl), in order of first use: name -> [corner v, corner n, line per triangle]
     groups: dict = {}
@@ -322,35 +330,196 @@ def _load_obj(path: Path):
             if rest.strip():
                 mtllibs.append((rest.strip(), no))
         # vt, o, g, s, l, p and anything else: not needed for shading.
-
     V = np.array(v_rows, dtype=np.float64).reshape(-1, 3)
-    check_vertices(V, source=path, base=1, lines=v_lines)
     VN = np.array(vn_rows, dtype=np.float64).reshape(-1, 3)
+    groups = {k: (np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64), np.asarray(c, dtype=np.int64))
+              for k, (a, b, c) in groups.items()}
+    return V, np.asarray(v_lines), VN, np.asarray(vn_lines), groups, mtllibs
+
+
+def _bulk_numbers(text: str, count: int, dtype=np.int64):
+    """``count`` numbers from whitespace-separated text, or None if the text is anything else."""
+    with warnings.catch_warnings():
+        # At the first thing that is not a number numpy stops, and warns (older numpy) or
+        # raises ValueError (newer): either way the caller falls back to the slow parser.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        try:
+            a = np.fromstring(text, dtype=dtype, sep=" ")
+        except ValueError:
+            return None
+    return a if a.size == count else None
+
+
+def _parse_obj_fast(text: str):
+    """The same result as :func:`_parse_obj_slow` for the common, well-formed OBJ, with the bulk of
+    the numbers parsed by numpy; None whenever anything is unusual (then the slow parser runs and
+    reports errors with their lines)."""
+    if "\\" in text:
+        return None
+    v_rest, v_no, vn_rest, vn_no, f_rest, f_no = [], [], [], [], [], []
+    changes, mtllibs = [(-1, None)], []  # (line index, material) where usemtl switches
+    for i, raw in enumerate(text.splitlines()):
+        line = raw.strip()
+        if not line:
+            continue
+        c = line[0]
+        if c == "v":
+            c1 = line[1:2]
+            if c1 == " " or c1 == "\t":
+                v_rest.append(line[2:])
+                v_no.append(i)
+            elif c1 == "n" and line[2:3] in (" ", "\t"):
+                vn_rest.append(line[3:])
+                vn_no.append(i)
+            elif line == "v" or line == "vn":
+                return None  # an empty entry: an error the slow parser reports
+        elif c == "f":
+            if line[1:2] in (" ", "\t"):
+                f_rest.append(line[2:])
+                f_no.append(i)
+            elif line == "f":
+                return None
+        elif c == "u" or c == "m":
+            tag, _, rest = line.replace("\t", " ").partition(" ")
+            rest = rest.split("#", 1)[0].strip()
+            if tag == "usemtl":
+                changes.append((i, rest or None))
+            elif tag == "mtllib" and rest:
+                mtllibs.append((rest, i + 1))
+
+    def floats3(rows):
+        if not rows:
+            return np.zeros((0, 3))
+        counts = set(map(len, map(str.split, rows)))
+        if len(counts) != 1:
+            return None
+        k = counts.pop()
+        if k < 3:
+            return None
+        a = _bulk_numbers(" ".join(rows), k * len(rows), np.float64)
+        return None if a is None else a.reshape(-1, k)[:, :3]
+
+    V, VN = floats3(v_rest), floats3(vn_rest)
+    if V is None or VN is None:
+        return None
+    v_no, vn_no, f_no = np.asarray(v_no), np.asarray(vn_no), np.asarray(f_no, dtype=np.int64)
+
+    # Faces: find the tokens and lines from the bytes, so nothing runs per corner in Python.
+    joined = "\n".join(f_rest)
+    try:
+        b = np.frombuffer(joined.encode("ascii"), dtype=np.uint8)
+    except UnicodeEncodeError:
+        return None
+    n_faces = len(f_rest)
+    if n_faces == 0:
+        cv = cn = np.zeros(0, dtype=np.int64)
+        tri_line = np.zeros(0, dtype=np.int64)
+        tri_group = np.zeros(0, dtype=np.int64)
+    else:
+        ws = (b == 32) | (b == 9) | (b == 10)
+        starts = np.flatnonzero(~ws & np.concatenate([[True], ws[:-1]]))  # where each token begins
+        n_tok = len(starts)
+        line_of_tok = np.searchsorted(np.flatnonzero(b == 10), starts)
+        per_face = np.bincount(line_of_tok, minlength=n_faces)
+        if per_face.min() < 3:
+            return None
+        tok_of_slash = np.searchsorted(starts, np.flatnonzero(b == 47), side="right") - 1
+        slashes = np.bincount(tok_of_slash, minlength=n_tok)
+        s = int(slashes[0])
+        if s > 2 or np.any(slashes != s):
+            return None
+        if s == 0:
+            ints = _bulk_numbers(joined, n_tok)
+            if ints is None:
+                return None
+            vi, ni = ints, None
+        elif s == 1:  # v/vt
+            ints = _bulk_numbers(joined.replace("/", " "), 2 * n_tok)
+            if ints is None:
+                return None
+            vi, ni = ints[0::2], None
+        else:  # v/vt/vn or v//vn: give an empty vt a placeholder so every corner has 3 numbers
+            ints = _bulk_numbers(joined.replace("//", "/0/").replace("/", " "), 3 * n_tok)
+            if ints is None:
+                return None
+            vi, ni = ints[0::3], ints[2::3]
+        # Resolve OBJ's 1-based and negative (relative to the vertices read so far) indices.
+        line_idx = f_no[line_of_tok]
+
+        def resolve(idx, defined_lines):
+            if np.any(idx == 0):
+                return None
+            if idx.min() > 0:
+                return idx - 1
+            so_far = np.searchsorted(defined_lines, line_idx)  # entries read before each face
+            out = np.where(idx > 0, idx - 1, idx + so_far)
+            return None if np.any(out < 0) else out
+
+        vi = resolve(vi, v_no)
+        if vi is None:
+            return None
+        if ni is None:
+            ni = np.full(n_tok, -1, dtype=np.int64)
+        else:
+            ni = resolve(ni, vn_no)
+            if ni is None:
+                return None
+        # Fans (v0, vk, vk+1) per polygon, as the slow parser makes them.
+        first = np.cumsum(per_face) - per_face
+        n_tri = per_face - 2
+        tri_face = np.repeat(np.arange(n_faces), n_tri)
+        k = np.arange(int(n_tri.sum())) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri) + 1
+        c0 = first[tri_face]
+        corners = np.stack([c0, c0 + k, c0 + k + 1], axis=1).ravel()
+        cv, cn = vi[corners], ni[corners]
+        tri_line = f_no[tri_face] + 1
+        change_lines = np.array([c[0] for c in changes])
+        tri_group = np.searchsorted(change_lines, f_no[tri_face], side="right") - 1
+
+    names: dict = {}
+    for _, name in changes:
+        names.setdefault(name, len(names))
+    group_of_change = np.array([names[name] for _, name in changes], dtype=np.int64)
+    tri_gid = group_of_change[tri_group] if len(tri_group) else tri_group
+    groups = {}
+    for name, gid in names.items():
+        sel = np.flatnonzero(tri_gid == gid)
+        corner_sel = (3 * sel[:, None] + np.arange(3)).ravel()
+        groups[name] = (cv[corner_sel], cn[corner_sel], tri_line[sel])
+    return V, v_no + 1, VN, vn_no + 1, groups, mtllibs
+
+
+def _load_obj(path: Path):
+    text = _read_text(path, "OBJ file")
+    parsed = _parse_obj_fast(text)
+    if parsed is None:
+        parsed = _parse_obj_slow(path, text)
+    V, v_lines, VN, vn_lines, groups, mtllibs = parsed
+    nv, nn = len(V), len(VN)
+    check_vertices(V, source=path, base=1, lines=v_lines)
     check_vertices(VN, source=path, what="normal", base=1, lines=vn_lines)
 
     materials = None
     if mtllibs:
         materials = _load_mtllibs(path, mtllibs)
-    elif any(name is not None and groups[name][0] for name in groups):
+    elif any(name is not None and len(groups[name][0]) for name in groups):
         warn(f"{path}: usemtl without a mtllib; using the default material")
 
     out = []
     partial_normals = False
     for name, (cv, cn, tri_lines) in groups.items():
-        if not cv:
+        if not len(cv):
             continue
-        cv = np.asarray(cv, dtype=np.int64)
-        cn = np.asarray(cn, dtype=np.int64)
         bad = cv >= nv
         if bad.any():
             c = int(np.argmax(bad))
             raise PhotometriaError(f"face index {cv[c] + 1} is out of range ({_plural(nv, 'vertex', 'vertices')})",
-                                   f"indices 1..{nv}", file=path, line=tri_lines[c // 3])
+                                   f"indices 1..{nv}", file=path, line=int(tri_lines[c // 3]))
         bad = cn >= nn
         if bad.any():
             c = int(np.argmax(bad))
             raise PhotometriaError(f"normal index {cn[c] + 1} is out of range ({_plural(nn, 'normal')})",
-                                   f"indices 1..{nn}", file=path, line=tri_lines[c // 3])
+                                   f"indices 1..{nn}", file=path, line=int(tri_lines[c // 3]))
         has_n = cn >= 0
         if has_n.all():
             # A vertex used with two different normals becomes two vertices; sorting by (v, vn)
@@ -511,7 +680,8 @@ def _load_with_trimesh(path: Path, ext: str):
         # smooth ("vertex"/"auto") normals can see which triangles touch. NaN is checked first
         # because it never compares equal.
         check_vertices(V, source=path)
-        V, inv = np.unique(V, axis=0, return_inverse=True)
+        # (+ 0.0 turns -0.0 into 0.0, so the two zeros weld too.)
+        V, inv = np.unique(V + 0.0, axis=0, return_inverse=True)
         F = inv.reshape(-1)[F]
     return [(V, F, N, None, path.stem, None)]
 

@@ -135,7 +135,7 @@ class AreaLight:
     shape: str = "rectangle"
     center: tuple = (0.0, 0.0, 0.0)
     u: tuple = (1.0, 0.0, 0.0)
-    v: tuple = (0.0, 0.0, -1.0)
+    v: tuple = (0.0, 0.0, 1.0)
     normal: tuple = (0.0, -1.0, 0.0)
     radius: float = 0.5
     vertices: Optional[tuple] = None

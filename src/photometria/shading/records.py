@@ -53,3 +53,26 @@ SHADING_CODES = {"flat": SHADING_FLAT, "gouraud": SHADING_GOURAUD, "phong": SHAD
 
 REFLECTION_CLASSIC = 0
 REFLECTION_NORMALIZED = 1
+
+# Area-light records: one row of AREA_COLS float64 per area light (SPEC §2). A rectangle or a
+# polygon is a planar polygon (its vertices in ``area_vertices``), a disk is analytic; an
+# emitting mesh triangle is a polygon of 3 vertices. Every light is also a set of triangles
+# (``area_tris``) for sampling points uniformly by area.
+AREA_POLYGON = 0
+AREA_DISK = 1
+
+A_SHAPE = 0
+A_RADIANCE = 1     # 1..3 emitted radiance L_e (nits)
+A_TWO_SIDED = 4
+A_NORMAL = 5       # 5..7 unit normal of the emitting side
+A_CENTER = 8       # 8..10
+A_RADIUS = 11      # disk radius (m)
+A_E1 = 12          # 12..14 disk basis, e1 × e2 = normal
+A_E2 = 15          # 15..17
+A_VERT_START = 18  # polygon vertices in area_vertices
+A_VERT_COUNT = 19
+A_AREA = 20        # m²
+A_TRI_START = 21   # sampling triangles in area_tris (a disk has none: it is sampled exactly)
+A_TRI_COUNT = 22
+A_POWER = 23       # selection weight: π·A·luminance(L_e)·(2 if two-sided else 1)
+AREA_COLS = 24
