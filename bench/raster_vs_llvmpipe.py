@@ -16,7 +16,8 @@ For each case of ``scenes.CASES`` this script
 Then it prints photometria's per-stage times for the first case (1M triangles, 1920×1080, Phong):
 ``render(progress=...)`` calls back after rasterize, shading points, shadows, shade and resolve;
 ``compile_scene`` and the ``RayScene`` (Embree) construction that ``render`` does before
-rasterizing are timed by wrapping them for the duration of the run (the package is not changed),
+rasterizing are timed by wrapping them in the module that implements ``render``
+(``photometria.rendering``) for the duration of the run (the package's files are not changed),
 and again on their own. Usage (from the repository root, photometria's venv active):
 
     python bench/raster_vs_llvmpipe.py --peer-python /tmp/peerenv/bin/python
@@ -47,16 +48,28 @@ import numpy as np  # noqa: E402
 import scenes  # noqa: E402
 import peer_llvmpipe  # noqa: E402  (numpy only at import; moderngl is imported when it renders)
 
+import importlib  # noqa: E402
+
 import photometria as pm  # noqa: E402
 import photometria.compile  # noqa: E402
-import photometria.render  # noqa: E402
 import photometria.trace.rays  # noqa: E402
 
-# Note: ``import photometria.render`` (which render() itself does on its first call) rebinds the
-# package attribute ``photometria.render`` from the function to the submodule, so after the first
-# render ``pm.render(scene)`` raises "module object is not callable". The function is taken from
-# the submodule instead; it is the one pm.render forwards to.
-render = photometria.render.render
+
+def _render_module():
+    """The module implementing ``pm.render``: ``photometria.rendering`` (older trees:
+    ``photometria.render``, whose import rebound the package attribute ``pm.render`` from the
+    function to the submodule after the first render)."""
+    for name in ("photometria.rendering", "photometria.render"):
+        try:
+            return importlib.import_module(name)
+        except ModuleNotFoundError:
+            continue
+    raise SystemExit("cannot find the module implementing photometria.render")
+
+
+RENDER_MODULE = _render_module()
+# The function pm.render forwards to (taken from its module, which works in both layouts).
+render = RENDER_MODULE.render
 
 STAGES = ("rasterize", "shading points", "shadows", "shade", "resolve")
 DEFAULT_PEER_ENVS = ("/tmp/peerenv", os.path.join(os.environ.get("TMPDIR", "/tmp"), "photometria-peer"))
@@ -86,17 +99,20 @@ def make_scene(mesh, width, height, shading, shadows=False):
 
 
 class _Probe:
-    """Wraps photometria.render.compile_scene and photometria.trace.rays.RayScene to time them."""
+    """Wraps RENDER_MODULE.compile_scene and photometria.trace.rays.RayScene to time them."""
 
     def __init__(self):
         self.marks = []
 
-    def mark(self, name):
-        self.marks.append((name, time.perf_counter()))
+    def mark(self, name, fraction=None):
+        # render(progress=) calls progress(stage) when a stage ends; a call with a fraction
+        # (the path tracer's share done) is a report within a stage, not an end.
+        if fraction is None:
+            self.marks.append((name, time.perf_counter()))
 
     @contextlib.contextmanager
     def installed(self):
-        mod_render, mod_rays = photometria.render, photometria.trace.rays
+        mod_render, mod_rays = RENDER_MODULE, photometria.trace.rays
         real_compile, real_rayscene = mod_render.compile_scene, mod_rays.RayScene
         probe = self
 
@@ -256,7 +272,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     peer_python, how = find_peer_python(args.peer_python)
-    threads = photometria.render.thread_count(args.threads)
+    threads = RENDER_MODULE.thread_count(args.threads)
     lp_threads = int(os.environ.get("LP_NUM_THREADS", threads))
     cases = args.case if args.case else list(range(len(scenes.CASES)))
     tmp = tempfile.mkdtemp(prefix="raster_vs_llvmpipe-")
@@ -308,7 +324,8 @@ def main(argv=None):
             results.append(row)
             sh = (f"  shadows {row['photometria_shadows_ms']:8.1f} ms ({row['ratio_shadows']:.1f}x)"
                   if "photometria_shadows_ms" in row else "")
-            print(f"case {k}: {mesh_name} {w}x{h} {shading}: photometria {row['photometria_ms']:8.1f} ms, "
+            print(f"case {k}: {mesh_name} {w}x{h} {shading}: photometria {row['photometria_ms']:8.1f} ms "
+                  f"(min {min(row['photometria_runs_ms']):.0f}), "
                   f"llvmpipe {peer['ms']:7.1f} ms, ratio {row['ratio']:.1f}x{sh}; rel diff median {med:.1e}, "
                   f"p99 {p99:.1e}", flush=True)
             if k == 0:

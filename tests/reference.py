@@ -431,3 +431,63 @@ def object_mesh(obj, scene, normals="given"):
     else:
         N = normals
     return Mesh(P, F, N, obj.material)
+
+
+# ----------------------------------------------------------------------------------------------
+# Comparing a rendered image with the reference
+
+# Tolerances (see the tests' comments): the renderer interpolates the hit point from float64
+# screen-space barycentrics (error ~1e-12 relative) and stores float32 (6e-8 relative), so 1e-4
+# relative is ~1000× the numerical noise and far below any formula error; the absolute floor,
+# 1e-6 of the largest value of the same output, only matters where a value is ~0 (a specular
+# lobe far from the highlight), where float32 keeps no relative precision of a float64 sum.
+RTOL = 1e-4
+FLOOR = 1e-6
+# Pixels whose centre ray passes within this barycentric distance of a triangle edge may be
+# covered differently by the rasterizer's edge functions (float64) and the reference's ray test.
+EDGE_EPS = 1e-6
+
+TERMS = ("rgb", "ambient", "diffuse", "specular", "illuminance")
+
+
+def output(image, name):
+    return image.rgb if name == "rgb" else image.aovs[name]
+
+
+def assert_close(got, ref, mask, what, rtol=RTOL, floor=FLOOR):
+    """|got − ref| ≤ rtol·|ref| + floor·max|ref| on the pixels of ``mask``; names the worst pixel."""
+    got = np.asarray(got, dtype=np.float64)
+    ref = np.asarray(ref, dtype=np.float64)
+    g = got[mask]
+    r = ref[mask]
+    assert g.size, f"{what}: no pixel to compare"
+    atol = floor * max(float(np.abs(r).max()), 1e-30)
+    err = np.abs(g - r) - (rtol * np.abs(r) + atol)
+    if (err > 0).any():
+        idx = np.argwhere(mask)
+        bad = np.argwhere(err > 0)
+        k = int(np.argmax(err.reshape(err.shape[0], -1).max(axis=-1))) if err.ndim > 1 else int(np.argmax(err))
+        pix = tuple(int(x) for x in idx[k])
+        raise AssertionError(f"{what}: {bad.shape[0]} values off; worst at pixel (row, col) = {pix}: "
+                             f"got {g[k]}, reference {r[k]}")
+
+
+def assert_matches(image, ref, names=TERMS, skip=None, background=(0.0, 0.0, 0.0), rtol=RTOL, floor=FLOOR):
+    """The rendered image and AOVs equal the (samples = 1) reference: the same pixels hit (except
+    those within EDGE_EPS of an edge), every term within tolerance on the pixels both hit and not
+    in ``skip``, the background and +inf depth where nothing is hit."""
+    hit_ref = ref["hit"]
+    depth = np.asarray(image.aovs["depth"])
+    hit_got = np.isfinite(depth)
+    ambiguous = ref["edge"] < EDGE_EPS
+    wrong = (hit_ref != hit_got) & ~ambiguous
+    assert not wrong.any(), f"{int(wrong.sum())} pixels hit differently, e.g. {tuple(np.argwhere(wrong)[0])}"
+    mask = hit_ref & hit_got
+    if skip is not None:
+        mask &= ~skip
+    for name in names:
+        assert_close(output(image, name), ref[name], mask, name, rtol, floor)
+    miss = ~hit_ref & ~hit_got
+    assert np.all(image.rgb[miss] == np.asarray(background, dtype=np.float32)), "background"
+    assert np.all(np.isinf(depth[miss]) & (depth[miss] > 0)), "depth on a miss"
+    return mask

@@ -22,7 +22,7 @@ def load_scene(path):
 
 def render(scene, **overrides):
     """Render ``scene`` with ``[render]`` keys overridden by keyword; returns an :class:`Image`."""
-    from .render import render as _render
+    from .rendering import render as _render
     return _render(scene, **overrides)
 
 

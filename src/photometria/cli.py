@@ -8,15 +8,16 @@ on stderr, after any warnings; exit 1 means a bug in photometria.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 import warnings
 from pathlib import Path
 
 from . import __version__
-from .errors import PhotometriaError, PhotometriaWarning
+from .errors import PhotometriaError, PhotometriaWarning, did_you_mean, warn
 
-MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
+MESH_SUFFIXES = (".obj", ".ply", ".stl")
 GLTF_SUFFIXES = (".gltf", ".glb")
 
 
@@ -24,7 +25,50 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but its errors are photometria's one-line errors (exit 2, no usage dump)."""
 
     def error(self, message):
-        raise PhotometriaError(message, "see photometria --help")
+        raise _argparse_error(self, message)
+
+
+def _option_strings(parser) -> list:
+    """Every long option of ``parser`` and its subcommands (for a did-you-mean)."""
+    out = []
+    for a in parser._actions:
+        out += [o for o in a.option_strings if o.startswith("--")]
+        if isinstance(a, argparse._SubParsersAction):
+            for sub in a.choices.values():
+                out += _option_strings(sub)
+    return list(dict.fromkeys(out))
+
+
+def _argparse_error(parser, message: str) -> PhotometriaError:
+    """argparse's message, reworded as a photometria error (flag first, with a did-you-mean)."""
+    help_hint = f"see {parser.prog} --help"
+    m = re.match(r"unrecognized arguments: (.*)$", message)
+    if m:
+        words = m.group(1).split()
+        first = words[0]
+        if first.startswith("-"):
+            hint = did_you_mean(first.split("=")[0], _option_strings(parser))
+            return PhotometriaError(f"unknown option {first!r}" + (f", {hint}" if hint else ""), help_hint)
+        return PhotometriaError(f"unexpected argument {first!r}" + (" (and more)" if len(words) > 1 else ""),
+                                f"one SCENE; {help_hint}")
+    m = re.match(r"argument (\S+?): (.*)$", message)
+    if m:
+        flags, rest = m.group(1), m.group(2)
+        flag = flags.split("/")[-1]
+        if flag == "command":
+            c = re.match(r"invalid choice: '([^']*)'", rest)
+            if c:
+                hint = did_you_mean(c.group(1), ("render", "info"))
+                return PhotometriaError(f"unknown command {c.group(1)!r}" + (f", {hint}" if hint else ""),
+                                        "render, info or --version")
+        if rest.startswith(flag + " "):
+            # Our own type converters already name the flag: "--width 'abc' is not an integer".
+            expected = "an integer" if rest.endswith("not an integer") else "a number"
+            return PhotometriaError(rest, expected)
+        if rest.startswith("expected one argument"):
+            return PhotometriaError(f"{flag} needs a value", help_hint)
+        return PhotometriaError(f"{flag}: {rest}", help_hint)
+    return PhotometriaError(message, help_hint)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -85,11 +129,16 @@ def load_any(path, ground=False, width=None, height=None):
         return demo_scene()
     p = Path(path)
     suffix = p.suffix.lower()
+    if p.is_dir():
+        raise PhotometriaError("is a folder, not a scene file",
+                               "a .toml, .gltf, .glb, .obj, .ply or .stl file", file=p)
     if suffix == ".toml":
         from .io.scene_toml import load_scene
+        if ground:
+            warn("--ground applies to a bare mesh file only; ignored for a .toml scene")
         return load_scene(p)
     if suffix in GLTF_SUFFIXES or suffix in MESH_SUFFIXES:
-        if not p.is_file():
+        if not p.exists():
             raise PhotometriaError("no such file", "an existing scene or mesh file", file=p)
         from .io.bare_mesh import mesh_scene
         return mesh_scene(p, ground=ground, width=width, height=height)
@@ -99,50 +148,90 @@ def load_any(path, ground=False, width=None, height=None):
                            ".toml, .gltf, .glb, .obj, .ply or .stl", file=p)
 
 
+_OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",
+                  "max_depth", "seed", "samples", "exposure", "tonemap", "threads")
+
+
 def _overrides(args) -> dict:
-    keys = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp", "max_depth",
-            "seed", "samples", "exposure", "tonemap", "threads")
-    out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    out = {k: getattr(args, k) for k in _OVERRIDE_KEYS if getattr(args, k) is not None}
     if args.no_shadows:
         out["shadows"] = False
     return out
 
 
+def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
+    """A settings error about ``key`` reworded to name its flag: "--width 0 is out of range"."""
+    flag = "--no-shadows" if key == "shadows" else "--" + key.replace("_", "-")
+    expected = e.expected
+    if expected and expected.startswith(f"{key} = "):  # 'renderer = "raster"' -> '--renderer raster'
+        expected = f"{flag} " + expected[len(key) + 3:].replace('"', "")
+    for prefix in (f"{key} = {value!r} ", f'{key} = "{value}" ', f"{key} = {value} "):
+        if e.message.startswith(prefix):
+            return PhotometriaError(f"{flag} {value} " + e.message[len(prefix):], expected)
+    return PhotometriaError(f"{flag}: {e.message}", expected)
+
+
+def _check_flags(overrides: dict) -> None:
+    """Check the flags on their own, before any file, so that a bad value names its flag."""
+    from .scene import RenderSettings
+    base = RenderSettings()
+    for key, value in overrides.items():
+        try:
+            base.with_overrides(**{key: value})
+        except PhotometriaError as e:
+            raise _flag_error(e, key, value) from None
+
+
+def _output_path(args) -> Path:
+    from .image import FORMATS
+    default_name = "demo" if args.scene is None else Path(args.scene).stem
+    text = args.output if args.output is not None else f"{default_name}.png"
+    out = Path(text)
+    if text.strip() == "":
+        raise PhotometriaError("-o: the output file name is empty", "a file name ending in .png, .exr or .pfm")
+    if out.is_dir() or text.endswith("/"):
+        raise PhotometriaError("the output is a folder", "a file name ending in .png, .exr or .pfm", file=text)
+    if out.suffix.lower() not in FORMATS:
+        raise PhotometriaError(f"unknown output format {out.suffix or '(no extension)'!r}",
+                               ".png, .exr or .pfm", file=out)
+    return out
+
+
 def cmd_render(args) -> int:
-    from .image import FORMATS, aov_path
+    from .errors import one_of
+    from .image import aov_path
     from .io.images import check_writable
     from .progress import Progress
-    from .errors import one_of
-    from .render import AOV_NAMES, render
-    from .scene import RenderSettings
+    from .rendering import AOV_NAMES, render
 
     overrides = _overrides(args)
-    try:
-        # Check the flags on their own first, so a bad value names the flag, not a file.
-        RenderSettings().with_overrides(**overrides)
-    except PhotometriaError as e:
-        flag = "--" + (e.key or "").split(".")[-1].replace("_", "-")
-        raise PhotometriaError(f"{flag}: {e.message}", e.expected)
-    scene = load_any(args.scene, ground=args.ground, width=args.width, height=args.height)
-    scene = scene.with_render(**overrides)
-    default_name = "demo" if args.scene is None else Path(args.scene).stem
-    out = Path(args.output or f"{default_name}.png")
-    if out.suffix.lower() not in FORMATS:
-        raise PhotometriaError(f"unknown output format {out.suffix or '(no extension)'!r}", ".png, .exr or .pfm", file=out)
-    # Refuse an unknown AOV or an unwritable output before spending time on the render.
-    for name in args.aov:
+    _check_flags(overrides)
+    # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
+    out = _output_path(args)
+    aovs = list(dict.fromkeys(args.aov))
+    for name in aovs:
         one_of(name, AOV_NAMES, "aov", key="--aov")
     check_writable(out)
-    for name in args.aov:
+    for name in aovs:
         check_writable(aov_path(out, name))
-    progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"), enabled=not args.quiet)
+
+    scene = load_any(args.scene, ground=args.ground, width=args.width, height=args.height)
+    scene = scene.with_render(**overrides)
+    progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
+                        enabled=not args.quiet)
     t0 = time.monotonic()
     try:
         image = render(scene, progress=progress)
+    except PhotometriaError as e:
+        # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
+        key = (e.key or "").removeprefix("render.")
+        if key in overrides and key != "":
+            raise _flag_error(e, key, overrides[key]) from None
+        raise
     finally:
         progress.close()
     seconds = time.monotonic() - t0
-    written = image.save(out, aovs=args.aov)
+    written = image.save(out, aovs=aovs)
     if not args.quiet:
         print(f"photometria: wrote {', '.join(str(p) for p in written)} "
               f"({image.width}×{image.height}, {seconds:.2f} s)", file=sys.stderr)
@@ -152,7 +241,7 @@ def cmd_render(args) -> int:
 def cmd_info(args) -> int:
     from .info import summarize
     scene = load_any(args.scene)
-    print(summarize(scene))
+    print(summarize(scene, name="built-in demo scene" if args.scene is None else None))
     return 0
 
 
@@ -164,25 +253,43 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def main(argv=None) -> int:
-    warnings.showwarning = _show_warning
-    warnings.simplefilter("always", PhotometriaWarning)
+    for stream in (sys.stdout, sys.stderr):
+        # A summary with "×" or "°" must not crash on an ASCII-only terminal.
+        if hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):
+                pass
     parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help(sys.stderr)
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        warnings.simplefilter("always", PhotometriaWarning)
+        try:
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_usage(sys.stderr)
+                raise PhotometriaError("no command given", "render [SCENE], info [SCENE] or --version")
+            if args.command == "render":
+                return cmd_render(args)
+            return cmd_info(args)
+        except PhotometriaError as e:
+            print(f"photometria: error: {e}", file=sys.stderr)
             return 2
-        if args.command == "render":
-            return cmd_render(args)
-        return cmd_info(args)
-    except PhotometriaError as e:
-        print(f"photometria: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("photometria: error: interrupted", file=sys.stderr)
-        return 130
-    except (BrokenPipeError,):
-        return 1
+        except MemoryError:
+            print("photometria: error: out of memory (a smaller --width/--height or --samples)", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("photometria: error: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:
+            # stdout went away (e.g. "photometria info | head -1"): stop quietly, without the
+            # interpreter's own complaint when it flushes stdout at exit.
+            try:
+                import os
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            except (OSError, ValueError, AttributeError):
+                pass
+            return 1
 
 
 if __name__ == "__main__":

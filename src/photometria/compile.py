@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import PhotometriaError
+from .errors import PhotometriaError, warn
 from .geometry.build import build_object
 from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
 from .scene.material import Material
@@ -112,7 +112,8 @@ def pack_light(light) -> np.ndarray:
 
 
 BLACK = Material(kd=0.0, ka=0.0, ks=0.0, name="(area light)")
-DISK_SEGMENTS = 96  # the disk's triangles for visibility: a 96-gon with the disk's area
+DISK_SEGMENTS = 96
+MANY_EMITTING_TRIANGLES = 256  # the disk's triangles for visibility: a 96-gon with the disk's area
 
 
 def _luminance(rgb) -> float:
@@ -167,7 +168,8 @@ class _AreaMesh:
 class AreaLightBuilder:
     """Collects area-light records: [[lights]] area lights and emitting mesh triangles."""
 
-    def __init__(self):
+    def __init__(self, warn_many=False):
+        self.warn_many = warn_many
         self.records, self.vertices, self.tris, self.cdf = [], [], [], []
         self.n_vertices = 0
         self.n_tris = 0
@@ -254,15 +256,17 @@ class AreaLightBuilder:
         mat = mesh.material
         if not mat.is_emitter:
             return np.full(m, -1, dtype=np.int32)
-        out = np.empty(m, dtype=np.int32)
-        tri_pos = mesh.positions[mesh.faces]
-        for t in range(m):
-            P = tri_pos[t]
-            vec = np.cross(P[1] - P[0], P[2] - P[0])
-            length = float(np.linalg.norm(vec))
-            out[t] = self._record(R.AREA_POLYGON, np.asarray(mat.emission), mat.two_sided, vec / length,
-                                  P.mean(axis=0), 0.5 * length, polygon=P, tris=P[None])
-        return out
+        # One light for the whole part: its triangles are sampled by area, each emits along its
+        # own geometric normal. The raster renderer's exact terms sum over every triangle.
+        if m > MANY_EMITTING_TRIANGLES and self.warn_many:
+            warn(f"an emitting mesh of {m} triangles: the raster renderer's exact area-light terms sum "
+                 "over every one, which is slow (the path renderer is not; fewer segments help)")
+        tris = mesh.positions[mesh.faces]
+        vec = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+        area = 0.5 * float(np.linalg.norm(vec, axis=1).sum())
+        k = self._record(R.AREA_MESH, np.asarray(mat.emission), mat.two_sided, np.zeros(3),
+                         tris.reshape(-1, 3).mean(axis=0), area, tris=tris)
+        return np.full(m, k, dtype=np.int32)
 
     def arrays(self) -> dict:
         return dict(
@@ -292,7 +296,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
             raise e.located(file=scene.source, key_prefix=f"objects[{i + 1}]")
         for mesh in meshes:
             parts.append((mesh, obj.shading or shading_default))
-    area = AreaLightBuilder()
+    area = AreaLightBuilder(warn_many=settings.renderer == "raster")
     for i, light in enumerate(scene.lights):
         if isinstance(light, AreaLight):
             try:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import compile as compile_module
 from .compile import compile_scene
-from .scene import AreaLight, DirectionalLight, PointLight, SpotLight
+from .scene import AreaLight, DirectionalLight, Material, PointLight, SpotLight
 
 
 def _fmt(v) -> str:
@@ -22,17 +23,45 @@ def describe_light(light) -> str:
     if isinstance(light, DirectionalLight):
         return f"directional along {_fmt(light.direction)}, {light.intensity:g} lx × {c}"
     if isinstance(light, AreaLight):
-        return f"area {light.shape}, {light.intensity:g} nits × {c}" + (", two-sided" if light.two_sided else "")
+        if light.shape == "rectangle":
+            u, v = np.asarray(light.u, dtype=float), np.asarray(light.v, dtype=float)
+            where = (f" at {_fmt(light.center)}, {np.linalg.norm(u):g} × {np.linalg.norm(v):g} m, "
+                     f"facing {_fmt(np.round(np.cross(u, v) / max(np.linalg.norm(np.cross(u, v)), 1e-300), 6))}")
+        elif light.shape == "disk":
+            where = f" at {_fmt(light.center)}, radius {light.radius:g} m, facing {_fmt(light.normal)}"
+        else:
+            where = f" with {len(light.vertices or ())} vertices"
+        return (f"area {light.shape}{where}, {light.intensity:g} nits × {c}"
+                + (", two-sided" if light.two_sided else ""))
     return repr(light)
 
 
-def summarize(scene) -> str:
-    """A few lines: size, triangles, lights with their units, materials and the bounds (m)."""
+def _distinct_materials(materials) -> list:
+    """The materials, equal ones (e.g. the default material of several objects) listed once."""
+    out = []
+    for m in materials:
+        if m not in out:
+            out.append(m)
+    return out
+
+
+def summarize(scene, name=None) -> str:
+    """A few lines: size, triangles, lights with their units, materials and the bounds (m).
+
+    ``name`` replaces the scene's source file in the first line (e.g. for the built-in demo).
+    """
     st = scene.render
-    lines = [f"scene: {scene.source or '(built in)'}",
+    lines = [f"scene: {name or scene.source or '(built in Python)'}",
              f"render: {st.width}×{st.height}, {st.renderer}, {st.shading} shading, {st.reflection} reflection"]
     cs = compile_scene(scene, st)
-    lines.append(f"objects: {len(scene.objects)}, triangles: {cs.n_triangles}, vertices: {cs.positions.shape[0]}")
+    # The black surface the compile step gives [[lights]] area lights is not the user's material,
+    # nor are its triangles the objects'.
+    internal = getattr(compile_module, "BLACK", None)
+    light_rows = [k for k, m in enumerate(cs.material_list) if internal is not None and m == internal]
+    light_tris = int(np.isin(cs.tri_material, light_rows).sum()) if light_rows else 0
+    extra = f" (+{light_tris} of area lights)" if light_tris else ""
+    lines.append(f"objects: {len(scene.objects)}, triangles: {cs.n_triangles - light_tris}{extra}, "
+                 f"vertices: {cs.positions.shape[0]}")
     if cs.positions.shape[0]:
         lo, hi = cs.positions.min(axis=0), cs.positions.max(axis=0)
         lines.append(f"bounds: {_fmt(np.round(lo, 6))} to {_fmt(np.round(hi, 6))} m")
@@ -41,8 +70,15 @@ def summarize(scene) -> str:
     lines.append(f"lights: {len(scene.lights)}")
     for k, light in enumerate(scene.lights, 1):
         lines.append(f"  {k}. {describe_light(light)}")
-    lines.append(f"materials: {len(cs.material_list)}")
-    for m in cs.material_list:
+    emitters = sum(1 for m in cs.material_list if m.is_emitter)
+    if emitters:
+        lines.append(f"emitting materials (area lights): {emitters}")
+    materials = [m for m in _distinct_materials(cs.material_list) if internal is None or m != internal]
+    lines.append(f"materials: {len(materials)}")
+    for m in materials:
         spec = f", ks {_fmt(m.ks)}, p {m.p:g}" if m.model != "lambert" else ""
-        lines.append(f"  {m.name or '(unnamed)'}: {m.model}, kd {_fmt(m.kd)}, ka {_fmt(m.ka)}{spec}")
+        if m.is_emitter:
+            spec += f", emission {_fmt(m.emission)} nits" + (", two-sided" if m.two_sided else "")
+        label = m.name or ("(default)" if m == Material() else "(inline)")
+        lines.append(f"  {label}: {m.model}, kd {_fmt(m.kd)}, ka {_fmt(m.ka)}{spec}")
     return "\n".join(lines)

@@ -9,9 +9,11 @@ left, a dimmer fill from the right and a rim light from behind, plus a little am
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
+from ..errors import PhotometriaWarning
 from ..scene import AmbientLight, Camera, DirectionalLight, Material, Object, RenderSettings, Scene
 from .meshes import load_mesh
 
@@ -20,7 +22,15 @@ VIEW_DIRECTION = np.array([0.45, 0.35, 1.0])  # from the centre toward the camer
 
 
 def bounding_sphere(path):
-    pts = np.concatenate([part.vertices for part in load_mesh(path)])
+    """Centre, radius, low and high corner of the mesh's (valid) vertices.
+
+    The mesh is read again when the scene is built; its warnings (dropped triangles, a missing
+    MTL) are given then, so they are silenced here rather than printed twice.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PhotometriaWarning)
+        parts = load_mesh(path)
+    pts = np.concatenate([part.vertices for part in parts])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     center = 0.5 * (lo + hi)
     radius = float(np.linalg.norm(pts - center, axis=1).max())

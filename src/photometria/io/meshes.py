@@ -639,6 +639,10 @@ def _mtl_material(path: Path, name: str, line: int, fields: dict) -> Material:
 def _trimesh_error(path: Path, ext: str, err: Exception) -> PhotometriaError:
     text = str(err).strip().splitlines()[0] if str(err).strip() else ""
     detail = f"{type(err).__name__}: {text}" if text else type(err).__name__
+    if isinstance(err, ImportError):
+        # trimesh reaches for an optional text-encoding detector (charset_normalizer) when a file
+        # is neither valid binary nor UTF-8 text: the file is bad, no dependency is missing.
+        detail = "neither valid binary data nor readable text"
     return PhotometriaError(f"cannot read the mesh ({detail[:200]})", f"a valid {ext[1:].upper()} file", file=path)
 
 

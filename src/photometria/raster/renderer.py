@@ -7,7 +7,9 @@ import numpy as np
 from ..shading.local import shade_points
 from ..shading.records import REFLECTION_CLASSIC, REFLECTION_NORMALIZED
 from .rasterize import rasterize
-from .resolve import AOV_CHANNELS, resolve
+from ..shading.records import AREA_COLS
+from .area import shade_area_lights
+from .resolve import AOV_CHANNELS, N_CHANNELS, resolve
 from .samples import pixel_sample_offsets
 from .shade import assign_points, fill_points
 from .shadows import light_visibility
@@ -46,14 +48,16 @@ def render_raster(cs, ray_scene, threads: int, progress=None):
     terms = np.empty((n_points, 12))
     if n_points:
         shade_points(X, NS, V, pmat, cs.materials, cs.lights, vis, reflection, cs.ambient, terms)
+        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, terms, reflection == REFLECTION_NORMALIZED, threads)
     tick("shade")
 
     rgb = np.empty((H, W, 3), dtype=np.float32)
-    chans = np.empty((H, W, 18), dtype=np.float32)
+    chans = np.empty((H, W, N_CHANNELS), dtype=np.float32)
     depth = np.empty((H, W), dtype=np.float32)
     background = np.asarray(st.background, dtype=np.float64)
+    area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, cs.tri_shading,
-            cs.tri_material, cs.materials, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, True)
+            cs.tri_material, cs.materials, cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, True)
     tick("resolve")
     aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)}
     aovs["depth"] = depth

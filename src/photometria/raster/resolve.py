@@ -12,24 +12,28 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..shading.records import M_KD, SHADING_FLAT, SHADING_PHONG
+from ..shading.area import emitted_cosine_at
+from ..shading.records import A_RADIANCE, M_KD, SHADING_FLAT, SHADING_PHONG
 from .shade import gouraud_side
 
 # Indices of the resolve output channels; the renderer names them.
-AOV_CHANNELS = ("ambient", "diffuse", "specular", "illuminance", "normal", "albedo")
+AOV_CHANNELS = ("ambient", "diffuse", "specular", "illuminance", "normal", "albedo", "emission")
+N_CHANNELS = 3 * len(AOV_CHANNELS)
 
 
 @njit(cache=True, parallel=True)
 def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, tri_shading,
-            tri_material, materials, eye, fwd, ortho, background, rgb, chans, depth, want_chans):
-    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, 18: the AOV_CHANNELS
-    × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit, +inf if none)."""
+            tri_material, materials, tri_light, area_lights, eye, fwd, ortho, background, rgb, chans, depth,
+            want_chans):
+    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, N_CHANNELS: the
+    AOV_CHANNELS × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit,
+    +inf if none). An emitter seen from its emitting side adds its radiance (the ``emission`` AOV)."""
     H, W, S = g_tri.shape
     inv_s = 1.0 / S
     for j in prange(H):
-        acc = np.zeros(18)
+        acc = np.zeros(21)
         for i in range(W):
-            for k in range(18):
+            for k in range(21):
                 acc[k] = 0.0
             miss = 0
             dsum = 0.0
@@ -75,13 +79,21 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F
                 d1 = x1 - eye[1]
                 d2 = x2 - eye[2]
                 if ortho:
-                    dsum += d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
+                    dist = d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
+                    w0 = -fwd[0]; w1 = -fwd[1]; w2 = -fwd[2]
                 else:
-                    dsum += math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                    w0 = -d0 / dist; w1 = -d1 / dist; w2 = -d2 / dist
+                dsum += dist
+                emitter = tri_light[t]
+                # One-sidedness by the triangle's own geometric normal (an emitting mesh has many).
+                if emitter >= 0 and emitted_cosine_at(area_lights[emitter], NG[t, 0], NG[t, 1], NG[t, 2], w0, w1, w2) > 0.0:
+                    for d in range(3):
+                        acc[18 + d] += area_lights[emitter, A_RADIANCE + d]
             for d in range(3):
-                rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + miss * background[d]) * inv_s
+                rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + acc[18 + d] + miss * background[d]) * inv_s
             hits = S - miss
             depth[j, i] = dsum / hits if hits > 0 else np.inf
             if want_chans:
-                for k in range(18):
+                for k in range(21):
                     chans[j, i, k] = acc[k] * inv_s

@@ -23,7 +23,8 @@ class RenderSettings:
     ``samples`` per pixel (raster), ``spp``, ``max_depth`` and ``seed`` (path), ``background``
     radiance (nits), ``exposure`` (EV, PNG only), ``tonemap`` (PNG only), ``threads`` (None: all
     cores). ``model`` and ``normals`` (None: as the scene says) override every material's model
-    and every object's normals, as the command-line flags do.
+    and every object's normals, as the command-line flags do. ``area_samples`` is the raster
+    renderer's soft-shadow quality: shadow rays per area light per shading point.
     """
 
     width: int = 640
@@ -42,6 +43,7 @@ class RenderSettings:
     threads: Optional[int] = None
     model: Optional[str] = None
     normals: Optional[str] = None
+    area_samples: int = 16
 
     def __post_init__(self):
         s = object.__setattr__
@@ -64,6 +66,7 @@ class RenderSettings:
             s(self, "model", choice(self.model, "model", MODELS))
         if self.normals is not None:
             s(self, "normals", choice(self.normals, "normals", NORMALS))
+        s(self, "area_samples", integer(self.area_samples, "area_samples", lo=1, hi=4096))
 
     def with_overrides(self, **overrides) -> "RenderSettings":
         """A copy with the given keys replaced (None values are ignored); unknown keys are errors."""

@@ -12,7 +12,7 @@ import math
 
 from numba import njit
 
-from .records import MODEL_BLINN_PHONG, MODEL_PHONG
+from .records import M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_PHONG
 
 INV_PI = 1.0 / math.pi
 
@@ -64,3 +64,23 @@ def specular_normalization(model, p):
     if model == MODEL_BLINN_PHONG:
         return (p + 2.0) * (p + 4.0) / (8.0 * math.pi * (2.0 ** (-0.5 * p) + p))
     return 0.0
+
+
+@njit(cache=True)
+def brdf_normalized(mat, n0, n1, n2, l0, l1, l2, v0, v1, v2):
+    """The normalized BRDF f(l, v) of SPEC §3 (per steradian) for a material record, as (f_r, f_g, f_b).
+
+    f = kd/π + ks·specular_normalization·lobe, the lobe Phong's max(0, v·r)^p or Blinn's
+    max(0, n·h)^p (none for Lambert). n, l, v are unit vectors; where n·l ≤ 0 the light
+    contributes nothing and f is returned as 0 (specular included).
+    """
+    if n0 * l0 + n1 * l1 + n2 * l2 <= 0.0:
+        return 0.0, 0.0, 0.0
+    model = int(mat[M_MODEL])
+    d = INV_PI
+    s = 0.0
+    if model == MODEL_PHONG or model == MODEL_BLINN_PHONG:
+        p = mat[M_P]
+        s = specular_normalization(model, p) * specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
+    return (mat[M_KD] * d + mat[M_KS] * s, mat[M_KD + 1] * d + mat[M_KS + 1] * s,
+            mat[M_KD + 2] * d + mat[M_KS + 2] * s)

@@ -60,6 +60,7 @@ REFLECTION_NORMALIZED = 1
 # (``area_tris``) for sampling points uniformly by area.
 AREA_POLYGON = 0
 AREA_DISK = 1
+AREA_MESH = 2      # an emitting mesh part: its triangles (area_tris), each with its own normal
 
 A_SHAPE = 0
 A_RADIANCE = 1     # 1..3 emitted radiance L_e (nits)

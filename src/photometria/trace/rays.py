@@ -61,3 +61,20 @@ class RayScene:
             return np.zeros(n, dtype=bool)
         parts = self._run(origins, directions, tfar, "OCCLUDED", threads)
         return np.concatenate([np.asarray(p) != -1 for p in parts])
+
+    def intersect(self, origins, directions, tfar, threads: int = 1):
+        """Closest hits of the rays origin + t·direction, 0 < t < tfar (float32 arrays, n×3 and n).
+
+        Returns (t, prim, u, v): the hit distance (float32; tfar where nothing is hit), the
+        triangle index (int32, −1 = miss) and Embree's barycentrics u, v of the hit (float32:
+        the point is (1 − u − v)·p0 + u·p1 + v·p2 of the triangle's corners).
+        """
+        n = origins.shape[0]
+        if self._scene is None or n == 0:
+            return (np.asarray(tfar, dtype=np.float32).copy(), np.full(n, -1, dtype=np.int32),
+                    np.zeros(n, dtype=np.float32), np.zeros(n, dtype=np.float32))
+        parts = self._run(origins, directions, tfar, "INTERSECT", threads)
+        if len(parts) == 1:
+            p = parts[0]
+            return p["tfar"], p["primID"], p["u"], p["v"]
+        return tuple(np.concatenate([p[k] for p in parts]) for k in ("tfar", "primID", "u", "v"))

@@ -1,0 +1,190 @@
+"""Area lights in the raster renderer: exact unshadowed integrals times a low-noise visibility ratio.
+
+The unshadowed diffuse and specular terms come from ``shading.area_exact`` (no noise at all).
+Shadows multiply each by a ratio estimator (Heitz, Hill & McGuire 2018, "Combining analytic
+direct illumination and stochastic shadows"): with N stratified points y_k on the light,
+    R = Σ_k w(y_k)·V(y_k) / Σ_k w(y_k),
+w the term's own integrand (so the ratio is weighted where the light matters). R is exactly 1
+where the light is wholly visible and 0 where it is wholly hidden, so noise can only appear inside
+penumbrae; ``area_samples`` (default 16) sets N. The stratified pattern is rotated per shading
+point by a hash (Cranley–Patterson), so the result is deterministic and independent of threads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..shading.area import emitted_cosine_at, sample_area_light
+from ..shading.area_exact import area_light_integrals, make_scratch
+from ..shading.models import INV_PI, specular_lobe, specular_normalization
+from ..shading.records import A_RADIANCE, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from .shadows import FAR
+
+
+@njit(cache=True, inline="always")
+def hash_uniform(a, b, c):
+    """A uniform number in [0, 1) from three integers (a 64-bit mix, SplitMix64's finalizer)."""
+    z = np.uint64(a) * np.uint64(0x9E3779B97F4A7C15) ^ np.uint64(b) * np.uint64(0xBF58476D1CE4E5B9) \
+        ^ np.uint64(c) * np.uint64(0x94D049BB133111EB)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, parallel=True)
+def unshadowed_area_terms(X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, p_max,
+                          I1, S):
+    """I1[q, a], S[q, a]: the projected solid angle and specular integral of light a at point q."""
+    n_chunks = min(X.shape[0], 64)
+    for chunk in prange(n_chunks):
+        sc = make_scratch(p_max)
+        for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
+            _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S)
+
+
+@njit(cache=True)
+def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S):
+    """One shading point's row of I1 and S (see unshadowed_area_terms)."""
+    mat = materials[pmat[q]]
+    model = int(mat[M_MODEL])
+    for a in range(area_lights.shape[0]):
+        d, s = area_light_integrals(area_lights[a], area_vertices, area_tris, X[q, 0], X[q, 1], X[q, 2],
+                                    NS[q, 0], NS[q, 1], NS[q, 2], V[q, 0], V[q, 1], V[q, 2],
+                                    model, mat[M_P], normalized, sc)
+        I1[q, a] = d
+        S[q, a] = s
+
+
+@njit(cache=True, parallel=True)
+def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S, n_samples,
+                     normalized, eps, org, dirs, tfar, wd, ws):
+    """N rays per (point, light) toward stratified points on the light, with the two ratio weights.
+
+    Rays that cannot matter get tfar = 0 (Embree then reports them unoccluded) and zero weights.
+    """
+    P = X.shape[0]
+    A = area_lights.shape[0]
+    grid = int(math.sqrt(n_samples))
+    for q in prange(P):
+        mat = materials[pmat[q]]
+        model = int(mat[M_MODEL])
+        p = mat[M_P]
+        for a in range(A):
+            base = (q * A + a) * n_samples
+            active = I1[q, a] > 0.0 or S[q, a] > 0.0
+            r1 = hash_uniform(q, a, 1)
+            r2 = hash_uniform(q, a, 2)
+            for k in range(n_samples):
+                r = base + k
+                wd[r] = 0.0
+                ws[r] = 0.0
+                tfar[r] = 0.0
+                for c in range(3):
+                    org[r, c] = X[q, c]
+                dirs[r, 0] = 0.0
+                dirs[r, 1] = 1.0
+                dirs[r, 2] = 0.0
+                if not active:
+                    continue
+                if k < grid * grid:
+                    u1 = ((k % grid) + hash_uniform(q * n_samples + k, a, 3)) / grid
+                    u2 = ((k // grid) + hash_uniform(q * n_samples + k, a, 4)) / grid
+                else:
+                    u1 = hash_uniform(q * n_samples + k, a, 5)
+                    u2 = hash_uniform(q * n_samples + k, a, 6)
+                u1 = (u1 + r1) % 1.0
+                u2 = (u2 + r2) % 1.0
+                y0, y1, y2, m0, m1, m2, pdf = sample_area_light(area_lights[a], area_tris, area_tri_cdf, u1, u2)
+                d0 = y0 - X[q, 0]
+                d1 = y1 - X[q, 1]
+                d2 = y2 - X[q, 2]
+                dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                if dist <= 4.0 * eps:
+                    continue
+                u0 = d0 / dist; uu1 = d1 / dist; uu2 = d2 / dist
+                cos_n = NS[q, 0] * u0 + NS[q, 1] * uu1 + NS[q, 2] * uu2
+                cos_l = emitted_cosine_at(area_lights[a], m0, m1, m2, -u0, -uu1, -uu2)
+                if cos_n <= 0.0 or cos_l <= 0.0:
+                    continue
+                jac = cos_l / (dist * dist)
+                wd[r] = cos_n * jac
+                if model != MODEL_LAMBERT:
+                    lobe = specular_lobe(model, NS[q, 0], NS[q, 1], NS[q, 2], u0, uu1, uu2,
+                                         V[q, 0], V[q, 1], V[q, 2], p)
+                    ws[r] = lobe * (cos_n if normalized else 1.0) * jac
+                side = 1.0 if NO[q, 0] * u0 + NO[q, 1] * uu1 + NO[q, 2] * uu2 >= 0.0 else -1.0
+                for c in range(3):
+                    org[r, c] = X[q, c] + side * eps * NO[q, c]
+                dirs[r, 0] = u0
+                dirs[r, 1] = uu1
+                dirs[r, 2] = uu2
+                tfar[r] = max(dist - 3.0 * eps, 0.0)
+
+
+@njit(cache=True, parallel=True)
+def add_area_terms(pmat, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows, normalized, terms):
+    """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator."""
+    P = I1.shape[0]
+    A = I1.shape[1]
+    for q in prange(P):
+        mat = materials[pmat[q]]
+        model = int(mat[M_MODEL])
+        spec_factor = specular_normalization(model, mat[M_P]) if normalized else INV_PI
+        for a in range(A):
+            if I1[q, a] <= 0.0 and S[q, a] <= 0.0:
+                continue
+            rd = 1.0
+            rs = 1.0
+            if shadows:
+                base = (q * A + a) * n_samples
+                nd = 0.0; dd = 0.0; ns = 0.0; ds = 0.0; nv = 0.0
+                for k in range(n_samples):
+                    r = base + k
+                    vis = 0.0 if occluded[r] else 1.0
+                    nd += wd[r] * vis
+                    dd += wd[r]
+                    ns += ws[r] * vis
+                    ds += ws[r]
+                    nv += vis
+                fallback = nv / n_samples
+                rd = nd / dd if dd > 0.0 else fallback
+                rs = ns / ds if ds > 0.0 else rd
+            for c in range(3):
+                L = area_lights[a, A_RADIANCE + c]
+                E = L * I1[q, a] * rd
+                terms[q, 9 + c] += E
+                terms[q, 3 + c] += mat[M_KD + c] * INV_PI * E
+                terms[q, 6 + c] += mat[M_KS + c] * spec_factor * L * S[q, a] * rs
+
+
+def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, terms, normalized: bool, threads: int):
+    """Add every area light's contribution to the shading points' terms (in place)."""
+    st = cs.settings
+    P, A = X.shape[0], cs.n_area_lights
+    if P == 0 or A == 0:
+        return
+    I1 = np.zeros((P, A))
+    S = np.zeros((P, A))
+    p_max = int(min(max(cs.materials[:, M_P].max(), 0.0), 4096.0)) if cs.materials.shape[0] else 0
+    unshadowed_area_terms(X, NS, V, pmat, cs.materials, cs.area_lights, cs.area_vertices, cs.area_tris, normalized,
+                          p_max, I1, S)
+    N = st.area_samples
+    shadows = st.shadows and ray_scene is not None
+    n_rays = P * A * N if shadows else 1
+    org = np.zeros((n_rays, 3), dtype=np.float32)
+    dirs = np.zeros((n_rays, 3), dtype=np.float32)
+    tfar = np.zeros(n_rays, dtype=np.float32)
+    wd = np.zeros(n_rays)
+    ws = np.zeros(n_rays)
+    occluded = np.zeros(n_rays, dtype=np.bool_)
+    if shadows:
+        area_shadow_rays(X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris, cs.area_tri_cdf, I1, S, N,
+                         normalized, 1e-5 * cs.extent, org, dirs, tfar, wd, ws)
+        active = tfar > 0
+        if active.any():
+            occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)
+    add_area_terms(pmat, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N, shadows, normalized, terms)

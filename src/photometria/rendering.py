@@ -1,0 +1,51 @@
+"""``photometria.render`` (implemented here, in ``rendering`` so the function is never shadowed by a module): settings, threads and the choice of renderer."""
+
+from __future__ import annotations
+
+import os
+
+import numba
+
+from .compile import compile_scene
+from .errors import PhotometriaError
+from .image import Image
+from .scene import Scene
+
+
+AOV_NAMES = ("ambient", "diffuse", "specular", "emission", "normal", "depth", "albedo", "illuminance")
+
+
+def thread_count(requested) -> int:
+    available = numba.config.NUMBA_NUM_THREADS
+    n = requested or os.cpu_count() or 1
+    return max(1, min(int(n), available))
+
+
+def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
+    """Render ``scene``; keyword arguments override its ``[render]`` keys (SPEC §8).
+
+    ``progress(stage, fraction)`` reports how far the render is. ``checkpoint = (seconds,
+    callback)`` (path tracer only) calls ``callback(image, spp_done)`` with the :class:`Image` of
+    the samples finished so far, at most every ``seconds``; Ctrl-C during a path-traced render
+    returns the image of the finished samples.
+    """
+    if not isinstance(scene, Scene):
+        raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
+    settings = scene.render.with_overrides(**overrides)
+    threads = thread_count(settings.threads)
+    numba.set_num_threads(threads)
+    cs = compile_scene(scene, settings)
+    from .trace.rays import RayScene
+    ray_scene = RayScene(cs.positions, cs.faces) if cs.n_triangles else None
+    if settings.renderer == "raster":
+        from .raster.renderer import render_raster
+        rgb, aovs = render_raster(cs, ray_scene, threads, progress)
+    else:
+        from .trace.path import render_path
+        wrapped = None
+        if checkpoint is not None:
+            seconds, callback = checkpoint
+            wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
+                Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap), spp_))
+        rgb, aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+    return Image(rgb, aovs, exposure=settings.exposure, tonemap=settings.tonemap)

@@ -1,0 +1,576 @@
+"""The path tracer (SPEC §5 ``path``): an unbiased Monte Carlo solution of the rendering equation.
+
+Kajiya (1986) writes the radiance leaving x toward v as emission plus the reflected integral
+
+    L(x → v) = L_e(x → v) + ∫ f(l, v) L(x ← l) max(0, n·l) dω_l,
+
+and estimates it by random walks. This one is a *wavefront* path tracer: each pass starts a batch
+of camera rays (one per path), and every bounce is one batched Embree closest-hit query for all
+live paths, one numba kernel that shades every hit (emission, next-event estimation, BRDF
+sampling, Russian roulette), and one batched Embree occlusion query for the shadow rays. No
+Python runs per ray.
+
+Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
+* emission L_e of an emitter hit by a BRDF-sampled ray, weighted by the power heuristic against
+  light sampling (Veach 1995); a camera ray sees emitters (and ``background`` where it misses)
+  with weight 1;
+* every punctual light (point, spot, directional; delta lights, no MIS) with one shadow ray;
+* one area-light sample: a light chosen ∝ its power (A_POWER), a point uniform by area,
+  pdf per sr = pdf_sel·d²/(A·cos θ_l), weighted by the power heuristic against BRDF sampling;
+* a BRDF-sampled continuation (``sampling.sample_brdf``, the lobe mixture's pdf); a ray that
+  escapes sees the ambient light as a constant environment of radiance ca;
+* Russian roulette from the third vertex on, with survival probability min(0.95, max β).
+``max_depth`` d is the most reflections on a path: vertices k ≤ d reflect, so d = 0 shows
+emitters (and the background) only, d = 1 is direct light.
+
+Random numbers come from ``rng``: a hash of (seed, pixel, sample, bounce, dimension), so the
+image does not depend on the thread count nor on how the work is cut into passes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit, prange
+
+from ..shading.area import emitted_cosine_at, sample_area_light
+from ..shading.lights import light_arrival
+from ..shading.models import brdf_normalized
+from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD
+from .rng import (D_DIR_U1, D_DIR_U2, D_LIGHT_PICK, D_LIGHT_U1, D_LIGHT_U2, D_LOBE, D_PIXEL_X,
+                  D_PIXEL_Y, D_ROULETTE, path_key, uniform)
+from .sampling import brdf_pdf, power_heuristic, sample_brdf, specular_probability
+
+FAR = 1e30             # tfar of rays that may go to infinity (float32-safe)
+ROULETTE_START = 3     # the first vertex at which Russian roulette may end a path
+ROULETTE_MAX = 0.95    # the largest survival probability (bounds the path length)
+TARGET_PATHS = 1 << 18  # paths per batch: big enough to keep Embree and numba busy
+
+# Strategies for the area lights (tests use the last two to check that each alone is unbiased).
+STRATEGY_MIS = 0       # light sampling and BRDF sampling, power heuristic
+STRATEGY_LIGHT = 1     # light sampling only (BRDF-sampled rays that hit an emitter add nothing)
+STRATEGY_BRDF = 2      # BRDF sampling only (no area-light shadow rays)
+STRATEGIES = {"mis": STRATEGY_MIS, "light": STRATEGY_LIGHT, "brdf": STRATEGY_BRDF}
+
+
+# ----------------------------------------------------------------------------------------------
+# Camera rays
+
+
+@njit(cache=True, parallel=True)
+def camera_rays(n, pix0, npix, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h,
+                keys, pixels, org, dirs):
+    """Start path p: pixel pix0 + p mod npix, sample s0 + p div npix, jittered over the pixel square.
+
+    Perspective (SPEC §5): through ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) on the image plane at
+    distance 1; orthographic: from eye + x·h·W/H·right + y·h·up along forward, h the half height.
+    """
+    aspect = W / H
+    for p in prange(n):
+        q = pix0 + p % npix
+        s = s0 + p // npix
+        key = path_key(seed, q, s)
+        keys[p] = key
+        pixels[p] = q
+        i = q % W
+        j = q // W
+        x = 2.0 * (i + uniform(key, 0, D_PIXEL_X)) / W - 1.0
+        y = 1.0 - 2.0 * (j + uniform(key, 0, D_PIXEL_Y)) / H
+        if ortho:
+            x *= half_h * aspect
+            y *= half_h
+            for d in range(3):
+                org[p, d] = eye[d] + x * right[d] + y * up[d]
+                dirs[p, d] = fwd[d]
+        else:
+            x *= tan_half * aspect
+            y *= tan_half
+            d0 = fwd[0] + x * right[0] + y * up[0]
+            d1 = fwd[1] + x * right[1] + y * up[1]
+            d2 = fwd[2] + x * right[2] + y * up[2]
+            ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            org[p, 0] = eye[0]
+            org[p, 1] = eye[1]
+            org[p, 2] = eye[2]
+            dirs[p, 0] = d0 / ln
+            dirs[p, 1] = d1 / ln
+            dirs[p, 2] = d2 / ln
+
+
+# ----------------------------------------------------------------------------------------------
+# One bounce: shade every hit
+
+
+@njit(cache=True, inline="always")
+def _pick_light(cdf, u):
+    """Index of the light whose CDF interval holds u (binary search; cdf ends at 1)."""
+    lo = 0
+    hi = cdf.shape[0] - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if u < cdf[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True, parallel=True)
+def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
+               P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
+               light_cdf, light_sel, ambient, background, eps,
+               keys, beta, radiance, pdf_prev, aov_depth, aov_normal, aov_albedo,
+               next_org, next_dir, cont, s_org, s_dir, s_tfar, s_val, s_ok):
+    """Shade the hits of bounce k for the live paths ``idx`` (the rays ``org``, ``dirs``).
+
+    Adds emission to ``radiance``, writes this vertex's shadow rays (``s_*``, S slots per live
+    path: the punctual lights, then the area-light sample; ``s_ok`` marks the slots in use and
+    ``s_val`` holds what each adds if unoccluded), and the continuation ray (``next_*``, ``cont``).
+    """
+    n = idx.shape[0]
+    n_lights = lights.shape[0]
+    S = s_ok.shape[1]
+    use_area = light_cdf.shape[0] > 0 and strategy != 2
+    for j in prange(n):
+        p = idx[j]
+        cont[j] = False
+        for s in range(S):
+            s_ok[j, s] = False
+        d0 = float(dirs[j, 0])
+        d1 = float(dirs[j, 1])
+        d2 = float(dirs[j, 2])
+        dl = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        w0 = -d0 / dl
+        w1 = -d1 / dl
+        w2 = -d2 / dl
+        b0 = beta[p, 0]
+        b1 = beta[p, 1]
+        b2 = beta[p, 2]
+        t = prim[j]
+        if t < 0:
+            # The ray escaped: the background for a camera ray, the ambient environment otherwise.
+            if k == 1:
+                radiance[p, 0] += background[0]
+                radiance[p, 1] += background[1]
+                radiance[p, 2] += background[2]
+            else:
+                radiance[p, 0] += b0 * ambient[0]
+                radiance[p, 1] += b1 * ambient[1]
+                radiance[p, 2] += b2 * ambient[2]
+            continue
+        # The hit point, from the barycentrics (on the triangle's plane in float64).
+        u = float(bu[j])
+        v = float(bv[j])
+        a = F[t, 0]
+        b = F[t, 1]
+        c = F[t, 2]
+        x0 = P[a, 0] + u * (P[b, 0] - P[a, 0]) + v * (P[c, 0] - P[a, 0])
+        x1 = P[a, 1] + u * (P[b, 1] - P[a, 1]) + v * (P[c, 1] - P[a, 1])
+        x2 = P[a, 2] + u * (P[b, 2] - P[a, 2]) + v * (P[c, 2] - P[a, 2])
+        # Shading normal as Phong shading: interpolated and renormalized; two-sided by the
+        # geometric normal against the direction toward the viewer (SPEC §1).
+        wa = 1.0 - u - v
+        n0 = wa * N[a, 0] + u * N[b, 0] + v * N[c, 0]
+        n1 = wa * N[a, 1] + u * N[b, 1] + v * N[c, 1]
+        n2 = wa * N[a, 2] + u * N[b, 2] + v * N[c, 2]
+        g0 = NG[t, 0]
+        g1 = NG[t, 1]
+        g2 = NG[t, 2]
+        ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+        if ln > 0.0:
+            n0 /= ln
+            n1 /= ln
+            n2 /= ln
+        else:
+            n0 = g0
+            n1 = g1
+            n2 = g2
+        if g0 * w0 + g1 * w1 + g2 * w2 < 0.0:
+            g0 = -g0
+            g1 = -g1
+            g2 = -g2
+            n0 = -n0
+            n1 = -n1
+            n2 = -n2
+        mat = materials[tri_material[t]]
+        if k == 1:
+            aov_depth[p] = float(t_hit[j])
+            aov_normal[p, 0] = n0
+            aov_normal[p, 1] = n1
+            aov_normal[p, 2] = n2
+            for d in range(3):
+                aov_albedo[p, d] = mat[M_KD + d]
+        # Emission (the rendering equation's L_e), seen along −d.
+        lk = tri_light[t]
+        if lk >= 0:
+            rec = area[lk]
+            ce = emitted_cosine_at(rec, NG[t, 0], NG[t, 1], NG[t, 2], w0, w1, w2)
+            if ce > 0.0:
+                wgt = 1.0
+                if k > 1 and light_sel[lk] > 0.0:
+                    if strategy == 1:
+                        wgt = 0.0
+                    elif strategy == 0:
+                        th = float(t_hit[j])
+                        pdf_l = light_sel[lk] * th * th / (rec[A_AREA] * ce)
+                        wgt = power_heuristic(pdf_prev[p], pdf_l)
+                radiance[p, 0] += b0 * wgt * rec[A_RADIANCE]
+                radiance[p, 1] += b1 * wgt * rec[A_RADIANCE + 1]
+                radiance[p, 2] += b2 * wgt * rec[A_RADIANCE + 2]
+        if k > max_depth:
+            continue
+        if specular_probability(mat) < 0.0:
+            continue  # black (an area light's own surface): reflects nothing
+        key = keys[p]
+        # Next-event estimation, punctual lights: one shadow ray each.
+        for i in range(n_lights):
+            lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], x0, x1, x2)
+            cos_l = n0 * lx + n1 * ly + n2 * lz
+            if cos_l <= 0.0 or max(e0, max(e1, e2)) <= 0.0:
+                continue
+            f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+            c0 = b0 * f0 * e0 * cos_l
+            c1 = b1 * f1 * e1 * cos_l
+            c2 = b2 * f2 * e2 * cos_l
+            if max(c0, max(c1, c2)) <= 0.0:
+                continue
+            side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+            s_org[j, i, 0] = x0 + side * g0
+            s_org[j, i, 1] = x1 + side * g1
+            s_org[j, i, 2] = x2 + side * g2
+            s_dir[j, i, 0] = lx
+            s_dir[j, i, 1] = ly
+            s_dir[j, i, 2] = lz
+            s_tfar[j, i] = FAR if dist > FAR else max(dist - 2.0 * eps, 0.0)
+            s_val[j, i, 0] = c0
+            s_val[j, i, 1] = c1
+            s_val[j, i, 2] = c2
+            s_ok[j, i] = True
+        # Next-event estimation, area lights: one sample, MIS against BRDF sampling.
+        if use_area:
+            lk = _pick_light(light_cdf, uniform(key, k, D_LIGHT_PICK))
+            rec = area[lk]
+            y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(
+                rec, area_tris, area_tri_cdf, uniform(key, k, D_LIGHT_U1), uniform(key, k, D_LIGHT_U2))
+            e0 = y0 - x0
+            e1 = y1 - x1
+            e2 = y2 - x2
+            dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if dist > 0.0:
+                lx = e0 / dist
+                ly = e1 / dist
+                lz = e2 / dist
+                cos_l = n0 * lx + n1 * ly + n2 * lz
+                ce = emitted_cosine_at(rec, m0, m1, m2, -lx, -ly, -lz)
+                if cos_l > 0.0 and ce > 0.0:
+                    pdf_l = light_sel[lk] * pdf_area * dist * dist / ce
+                    wgt = 1.0
+                    if strategy == 0:
+                        wgt = power_heuristic(pdf_l, brdf_pdf(mat, n0, n1, n2, w0, w1, w2, lx, ly, lz))
+                    f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                    sc = wgt * cos_l / pdf_l
+                    c0 = b0 * f0 * rec[A_RADIANCE] * sc
+                    c1 = b1 * f1 * rec[A_RADIANCE + 1] * sc
+                    c2 = b2 * f2 * rec[A_RADIANCE + 2] * sc
+                    if max(c0, max(c1, c2)) > 0.0:
+                        side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+                        o0 = x0 + side * g0
+                        o1 = x1 + side * g1
+                        o2 = x2 + side * g2
+                        e0 = y0 - o0
+                        e1 = y1 - o1
+                        e2 = y2 - o2
+                        dd = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+                        q = S - 1
+                        s_org[j, q, 0] = o0
+                        s_org[j, q, 1] = o1
+                        s_org[j, q, 2] = o2
+                        s_dir[j, q, 0] = e0 / dd
+                        s_dir[j, q, 1] = e1 / dd
+                        s_dir[j, q, 2] = e2 / dd
+                        s_tfar[j, q] = max(dd - 2.0 * eps, 0.0)
+                        s_val[j, q, 0] = c0
+                        s_val[j, q, 1] = c1
+                        s_val[j, q, 2] = c2
+                        s_ok[j, q] = True
+        # BRDF sampling: the continuation of the path.
+        lx, ly, lz, pdf, ok = sample_brdf(mat, n0, n1, n2, w0, w1, w2, uniform(key, k, D_LOBE),
+                                          uniform(key, k, D_DIR_U1), uniform(key, k, D_DIR_U2))
+        if not ok:
+            continue
+        cos_l = n0 * lx + n1 * ly + n2 * lz
+        if cos_l <= 0.0:
+            continue
+        f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+        sc = cos_l / pdf
+        b0 *= f0 * sc
+        b1 *= f1 * sc
+        b2 *= f2 * sc
+        bmax = max(b0, max(b1, b2))
+        if not (bmax > 0.0) or not math.isfinite(bmax):
+            continue
+        if k >= ROULETTE_START:
+            q_surv = min(ROULETTE_MAX, bmax)
+            if uniform(key, k, D_ROULETTE) >= q_surv:
+                continue
+            b0 /= q_surv
+            b1 /= q_surv
+            b2 /= q_surv
+        beta[p, 0] = b0
+        beta[p, 1] = b1
+        beta[p, 2] = b2
+        pdf_prev[p] = pdf
+        side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+        next_org[j, 0] = x0 + side * g0
+        next_org[j, 1] = x1 + side * g1
+        next_org[j, 2] = x2 + side * g2
+        next_dir[j, 0] = lx
+        next_dir[j, 1] = ly
+        next_dir[j, 2] = lz
+        cont[j] = True
+
+
+@njit(cache=True, parallel=True)
+def add_unoccluded(idx, s_ok, s_val, blocked_at, blocked, radiance):
+    """Add each live path's shadow-ray contributions that nothing blocks, in slot order."""
+    S = s_ok.shape[1]
+    for j in prange(idx.shape[0]):
+        p = idx[j]
+        for s in range(S):
+            if not s_ok[j, s]:
+                continue
+            if blocked[blocked_at[j * S + s]]:
+                continue
+            radiance[p, 0] += s_val[j, s, 0]
+            radiance[p, 1] += s_val[j, s, 1]
+            radiance[p, 2] += s_val[j, s, 2]
+
+
+@njit(cache=True, parallel=True)
+def accumulate(n, pix0, npix, radiance, aov_depth, aov_normal, aov_albedo, count, rgb_sum, rgb_sq,
+               depth_sum, depth_hits, normal_sum, albedo_sum):
+    """Add the finished paths to their pixels' sums, each pixel in sample order (deterministic).
+
+    A non-finite path value (none should occur) counts as 0 so that no NaN reaches an image.
+    """
+    per_pixel = n // npix
+    for q in prange(npix):
+        gq = pix0 + q
+        count[gq] += per_pixel
+        for s in range(per_pixel):
+            p = s * npix + q
+            for d in range(3):
+                x = radiance[p, d]
+                if not math.isfinite(x):
+                    x = 0.0
+                rgb_sum[gq, d] += x
+                rgb_sq[gq, d] += x * x
+                normal_sum[gq, d] += aov_normal[p, d]
+                albedo_sum[gq, d] += aov_albedo[p, d]
+            if aov_depth[p] < np.inf:
+                depth_sum[gq] += aov_depth[p]
+                depth_hits[gq] += 1
+
+
+# ----------------------------------------------------------------------------------------------
+# The driver
+
+
+class _Light:
+    """Area-light selection ∝ power: the CDF and the per-light probability."""
+
+    def __init__(self, cs):
+        area = cs.area_lights if cs.area_lights is not None else np.zeros((0, 24))
+        self.records = np.ascontiguousarray(area, dtype=np.float64)
+        self.tris = np.ascontiguousarray(cs.area_tris if cs.area_tris is not None else np.zeros((0, 3, 3)))
+        self.tri_cdf = np.ascontiguousarray(cs.area_tri_cdf if cs.area_tri_cdf is not None else np.zeros(0))
+        power = self.records[:, A_POWER].copy() if self.records.shape[0] else np.zeros(0)
+        total = float(power.sum())
+        if total > 0.0:
+            self.sel = power / total
+            self.cdf = np.cumsum(self.sel)
+            self.cdf[-1] = 1.0
+            # A light of zero power is never picked: its CDF step is empty.
+        else:
+            self.sel = np.zeros(self.records.shape[0])
+            self.cdf = np.zeros(0)
+
+
+def _image(sums, H, W):
+    """The image so far: per-pixel means (rgb float32) and the AOVs (float64; Image makes them float32)."""
+    count, rgb_sum, rgb_sq, depth_sum, depth_hits, normal_sum, albedo_sum = sums
+    n = np.maximum(count, 1).astype(np.float64)[:, None]
+    rgb = (rgb_sum / n).reshape(H, W, 3).astype(np.float32)
+    aovs = {"normal": (normal_sum / n).reshape(H, W, 3), "albedo": (albedo_sum / n).reshape(H, W, 3)}
+    depth = np.full(count.shape[0], np.inf)
+    hit = depth_hits > 0
+    depth[hit] = depth_sum[hit] / depth_hits[hit]
+    aovs["depth"] = depth.reshape(H, W)
+    # The variance of each pixel's mean, from the sample variance (0 with fewer than 2 samples).
+    var = (rgb_sq - rgb_sum * rgb_sum / n) / np.maximum(n * (n - 1.0), 1.0)
+    aovs["variance"] = np.where(n > 1, np.maximum(var, 0.0), 0.0).reshape(H, W, 3)
+    return rgb, aovs
+
+
+def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, strategy="mis", stats=None):
+    """Path-trace a compiled scene; returns (rgb float32 H×W×3 in nits, aovs dict).
+
+    AOVs, from the first surface hit and averaged over the samples: ``depth`` (distance along the
+    camera ray, mean over the samples that hit, +inf where none does), ``normal`` (world-space
+    shading normal, flipped toward the viewer; 0 where nothing is hit), ``albedo`` (kd), and
+    ``variance`` (per channel, the variance of the pixel's mean, nits²; its square root is the
+    standard error). There is no ambient/diffuse/specular split nor ``illuminance`` here.
+
+    ``progress(stage, fraction)`` is called after every batch. ``checkpoint = (seconds, callback)``
+    calls ``callback(rgb, aovs, spp_done)`` with the image so far at most every ``seconds``.
+    A KeyboardInterrupt (Ctrl-C) stops the render and returns the mean of the samples finished so
+    far (every pixel has the same count); before the first pass completes it propagates.
+    ``strategy`` "mis" | "light" | "brdf" picks how area lights are sampled (tests); ``stats`` (a
+    dict) receives ``spp``, ``interrupted``, ``paths``, ``rays`` and ``seconds``.
+    """
+    st = cs.settings
+    W, H = st.width, st.height
+    spp = st.spp
+    cam = cs.camera
+    npix_total = W * H
+    strat = STRATEGIES[strategy]
+    lights = np.ascontiguousarray(cs.lights, dtype=np.float64)
+    al = _Light(cs)
+    n_punct = lights.shape[0]
+    has_area = al.cdf.shape[0] > 0 and strat != STRATEGY_BRDF
+    S = n_punct + (1 if has_area else 0)
+    S_alloc = max(S, 1)
+    eps = 1e-5 * cs.extent
+    seed = np.uint64(st.seed)
+    ambient = np.asarray(cs.ambient, dtype=np.float64)
+    background = np.asarray(st.background, dtype=np.float64)
+    eye, fwd, right, up = (np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up))
+
+    if cs.n_triangles:
+        P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
+        tri_material, tri_light, materials = cs.tri_material, cs.tri_light, cs.materials
+    else:
+        P = np.zeros((1, 3))
+        N = np.zeros((1, 3))
+        F = np.zeros((1, 3), dtype=np.int32)
+        NG = np.zeros((1, 3))
+        tri_material = np.zeros(1, dtype=np.int32)
+        tri_light = np.full(1, -1, dtype=np.int32)
+        materials = np.zeros((1, 15))
+    if materials.shape[0] == 0:
+        materials = np.zeros((1, 15))
+
+    # Batches: whole pixel rows of the image × several samples, or pixel chunks of one sample.
+    if npix_total >= TARGET_PATHS:
+        npix = TARGET_PATHS
+        per_batch = 1
+    else:
+        npix = npix_total
+        # At least 8 batches, so progress, checkpoints and Ctrl-C have something to act on.
+        per_batch = max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
+    n_max = npix * per_batch
+
+    keys = np.empty(n_max, dtype=np.uint64)
+    pixels = np.empty(n_max, dtype=np.int64)
+    org = np.empty((n_max, 3), dtype=np.float32)
+    dirs = np.empty((n_max, 3), dtype=np.float32)
+    beta = np.empty((n_max, 3))
+    radiance = np.empty((n_max, 3))
+    pdf_prev = np.empty(n_max)
+    aov_depth = np.empty(n_max)
+    aov_normal = np.empty((n_max, 3))
+    aov_albedo = np.empty((n_max, 3))
+    next_org = np.empty((n_max, 3), dtype=np.float32)
+    next_dir = np.empty((n_max, 3), dtype=np.float32)
+    cont = np.empty(n_max, dtype=np.bool_)
+    s_org = np.empty((n_max, S_alloc, 3), dtype=np.float32)
+    s_dir = np.empty((n_max, S_alloc, 3), dtype=np.float32)
+    s_tfar = np.empty((n_max, S_alloc), dtype=np.float32)
+    s_val = np.empty((n_max, S_alloc, 3))
+    s_ok = np.zeros((n_max, S_alloc), dtype=np.bool_)
+
+    sums = (np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)), np.zeros((npix_total, 3)),
+            np.zeros(npix_total), np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)),
+            np.zeros((npix_total, 3)))
+    tick = progress or (lambda stage, fraction=None: None)
+    every, callback = checkpoint if checkpoint is not None else (None, None)
+    t_start = time.monotonic()
+    t_check = t_start
+    interrupted = False
+    n_rays = 0
+    n_paths = 0
+
+    def run_batch(pix0, np_chunk, s0, ns):
+        nonlocal n_rays
+        n = np_chunk * ns
+        camera_rays(n, pix0, np_chunk, s0, W, H, seed, eye, fwd, right, up, cam.tan_half_fov,
+                    cam.orthographic, cam.half_height, keys, pixels, org, dirs)
+        beta[:n] = 1.0
+        radiance[:n] = 0.0
+        pdf_prev[:n] = 0.0
+        aov_depth[:n] = np.inf
+        aov_normal[:n] = 0.0
+        aov_albedo[:n] = 0.0
+        idx = np.arange(n, dtype=np.int64)
+        o, d = org[:n], dirs[:n]
+        k = 1
+        while idx.shape[0]:
+            m = idx.shape[0]
+            tf = np.full(m, FAR, dtype=np.float32)
+            if ray_scene is not None:
+                t_hit, prim, bu, bv = ray_scene.intersect(o, d, tf, threads)
+            else:
+                t_hit, prim = tf, np.full(m, -1, dtype=np.int32)
+                bu = bv = np.zeros(m, dtype=np.float32)
+            n_rays += m
+            shade_hits(k, st.max_depth, strat, idx, o, d, t_hit, prim, bu, bv, P, N, F, NG, tri_material,
+                       tri_light, materials, lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel,
+                       ambient, background, eps, keys, beta, radiance, pdf_prev, aov_depth, aov_normal,
+                       aov_albedo, next_org[:m], next_dir[:m], cont[:m], s_org[:m], s_dir[:m], s_tfar[:m],
+                       s_val[:m], s_ok[:m])
+            if S:
+                ok = s_ok[:m, :S].reshape(-1)
+                sel = np.flatnonzero(ok)
+                if sel.shape[0]:
+                    so = s_org[:m, :S].reshape(-1, 3)[sel]
+                    sd = s_dir[:m, :S].reshape(-1, 3)[sel]
+                    stf = s_tfar[:m, :S].reshape(-1)[sel]
+                    if ray_scene is not None:
+                        blocked = ray_scene.occluded(so, sd, stf, threads)
+                    else:
+                        blocked = np.zeros(sel.shape[0], dtype=np.bool_)
+                    n_rays += sel.shape[0]
+                    at = np.zeros(m * S, dtype=np.int64)
+                    at[sel] = np.arange(sel.shape[0])
+                    add_unoccluded(idx, s_ok[:m, :S], s_val[:m, :S], at, blocked, radiance)
+            c = cont[:m]
+            idx = idx[c]
+            o = next_org[:m][c]
+            d = next_dir[:m][c]
+            k += 1
+        accumulate(n, pix0, np_chunk, radiance, aov_depth, aov_normal, aov_albedo, *sums)
+
+    try:
+        s0 = 0
+        while s0 < spp:
+            ns = min(per_batch, spp - s0)
+            for pix0 in range(0, npix_total, npix):
+                np_chunk = min(npix, npix_total - pix0)
+                run_batch(pix0, np_chunk, s0, ns)
+                n_paths += np_chunk * ns
+                tick("path tracing", (s0 * npix_total + (pix0 + np_chunk) * ns) / (spp * npix_total))
+            s0 += ns
+            if callback is not None and s0 < spp and time.monotonic() - t_check >= every:
+                callback(*_image(sums, H, W), s0)
+                t_check = time.monotonic()
+    except KeyboardInterrupt:
+        # Keep what finished: whole batches only (a pixel's mean is over its own sample count).
+        if not sums[0].any():
+            raise
+        interrupted = True
+    if stats is not None:
+        stats.update(spp=int(sums[0].min()), interrupted=interrupted, paths=n_paths, rays=n_rays,
+                     seconds=time.monotonic() - t_start)
+    return _image(sums, H, W)
