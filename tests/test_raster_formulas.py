@@ -60,8 +60,8 @@ PERSPECTIVE = pm.Camera(position=(0.0, 2.0, 4.0), look_at=(0.0, 0.0, 0.3), fov=5
 ORTHOGRAPHIC = pm.Camera(position=(0.0, 3.0, 4.0), look_at=(0.0, 0.0, 0.3), projection="orthographic", height=4.0)
 
 
-def plane_scene(light, model, reflection, camera=PERSPECTIVE, lights=None, size=6.0, ambient=AMBIENT):
-    plane = pm.Object(shape="plane", params={"size": size}, material=material(model))
+def plane_scene(light, model, reflection, camera=PERSPECTIVE, lights=None, size=6.0, ambient=AMBIENT, p=20.5):
+    plane = pm.Object(shape="plane", params={"size": size}, material=material(model, p))
     scene = pm.Scene(camera=camera, lights=[light] if lights is None else lights, ambient=ambient,
                      objects=[plane], render=pm.RenderSettings(width=W, height=H, reflection=reflection))
     return scene, plane
@@ -93,15 +93,34 @@ def test_render_stays_callable():
     np.testing.assert_array_equal(pm.render(scene).rgb, first.rgb)
 
 
+def lobe_skip(light, ref, model, p, camera):
+    """p = 0 makes max(0, v·r)^0 a step at v·r = 0 (SPEC §3: 0 where v·r ≤ 0): skip pixels within
+    1e-6 of the step, as for a hard spot edge (the hit point is exact to ~1e-12). Blinn-Phong's
+    n·h is > 0 wherever n·l > 0 and n·v > 0, so it has no step on a lit plane."""
+    skip = np.zeros(ref["hit"].shape, dtype=bool)
+    if p == 0 and model == "phong":
+        X = ref["X"][ref["hit"]]
+        l, _, _ = R.light_arrival(light, X)
+        n = np.array([0.0, 1.0, 0.0])
+        r = 2.0 * (l @ n)[:, None] * n - l
+        skip[ref["hit"]] = np.abs(R.dot(R.view_vectors(camera, X), r)) < 1e-6
+    return skip
+
+
+# p: a sharp highlight (20.5, non-integer to catch an integer power), a broad one (2.5, where
+# Blinn-Phong's 2^(−p/2) term in the normalization weighs ~10%), and p = 0 (a step lobe).
+MODEL_P = [("lambert", 20.5)] + [(m, p) for m in ("phong", "blinn-phong") for p in (20.5, 2.5, 0.0)]
+
+
 @pytest.mark.parametrize("reflection", REFLECTIONS)
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model,p", MODEL_P)
 @pytest.mark.parametrize("light_name", list(LIGHTS))
-def test_plane_every_pixel_perspective(light_name, model, reflection):
+def test_plane_every_pixel_perspective(light_name, model, p, reflection):
     light = LIGHTS[light_name]
-    scene, plane = plane_scene(light, model, reflection)
+    scene, plane = plane_scene(light, model, reflection, p=p)
     image = render(scene)
     ref = reference_of(scene, plane, reflection=reflection)
-    mask = R.assert_matches(image, ref, skip=spot_skip(light, ref))
+    mask = R.assert_matches(image, ref, skip=spot_skip(light, ref) | lobe_skip(light, ref, model, p, PERSPECTIVE))
     # The comparison has teeth: most pixels are compared, the plane is lit, and with a specular
     # model the highlight is well above zero in many pixels.
     assert mask.sum() > 0.6 * W * H
@@ -153,7 +172,9 @@ def test_plane_reaching_behind_the_camera(light_name, model):
 
 def test_scenes_exercise_the_formulas():
     """The light set is not vacuous: the range window is partly 0, partly in (0, 1); a spot's cone
-    leaves dark and lit pixels; the soft edge has pixels strictly between 0 and 1."""
+    leaves dark and lit pixels; the soft edge has pixels strictly between 0 and 1. (The reference
+    reads the lights' resolved angles, so SPEC's default inner = outer is checked here.)"""
+    assert LIGHTS["spot-hard"].inner_angle == LIGHTS["spot-hard"].outer_angle == 30.0
     scene, plane = plane_scene(LIGHTS["point-inverse-square"], "lambert", "classic")
     ref = reference_of(scene, plane)
     X = ref["X"][ref["hit"]]

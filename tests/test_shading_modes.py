@@ -277,13 +277,17 @@ GRID4 = ((0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75))
 
 
 def test_edge_pixels_average_coverage_with_the_background():
-    """A uniformly lit square seen from straight above (orthographic, 0.125 m pixels) whose edges
-    cut pixels 0.06 m and 0.035 m past a pixel border (and its diagonal passes no sample): with samples = 4 an edge pixel is (k·L + (4 − k)·background)/4, k the
-    number of its samples on the square. The 4 samples sit on the 2×2 grid of pixel centres
-    (0.25, 0.75)² (samples.py documents a regular grid for square counts), so k = 2 along the
-    edges and 1 at the corners. Tolerance 1e-6 relative: float32 of a float64 average."""
+    """A uniformly lit rectangle seen from straight above (orthographic, 0.125 m pixels): with
+    samples = 4 an edge pixel is (k·L + (4 − k)·background)/4, k the number of its samples on the
+    rectangle. The 4 samples sit on the 2×2 grid (0.25, 0.75)² of the pixel (samples.py documents
+    a regular grid for square counts, the stratified box-filter estimate). The edges cross their
+    pixels at 0.6 (left edge), 0.3 (right edge) and 0.28 (top and bottom edges, from the row's top)
+    of the pixel, so k = 2 along the edges and 1 at the corners — and a grid shifted off-centre,
+    (0, 0.5)², would give k = 0 on the left edge. Tolerance 1e-6 relative: float32 of a float64 average."""
     light = pm.DirectionalLight(direction=(0.3, -1.0, 0.2), color=(1.0, 0.8, 0.6), intensity=2.0)
-    square = pm.Object(shape="plane", params={"size": 2}, translate=(0.06, 0.0, 0.035), material=material("lambert"))
+    # x from −0.925 to 1.0375, z from −0.965 to 1.035 (pixel borders lie on multiples of 0.125).
+    square = pm.Object(shape="plane", params={"size": 2}, scale=(0.98125, 1.0, 1.0), translate=(0.05625, 0.0, 0.035),
+                       material=material("lambert"))
     bg = (0.3, 0.1, 0.2)
     camera = pm.Camera(position=(0.0, 3.0, 0.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
                        projection="orthographic", height=3.0)

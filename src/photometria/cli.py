@@ -140,6 +140,9 @@ def load_any(path, ground=False, width=None, height=None):
     if suffix in GLTF_SUFFIXES or suffix in MESH_SUFFIXES:
         if not p.exists():
             raise PhotometriaError("no such file", "an existing scene or mesh file", file=p)
+        if suffix in GLTF_SUFFIXES:  # its cameras and lights (io/gltf.py)
+            from .io.gltf import load_gltf_scene
+            return load_gltf_scene(p, width=width, height=height, ground=ground)
         from .io.bare_mesh import mesh_scene
         return mesh_scene(p, ground=ground, width=width, height=height)
     if not p.exists():

@@ -13,8 +13,9 @@ as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a mil
 anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
 a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
 made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
-different ``vn`` becomes two vertices. PLY, STL and glTF go through trimesh with ``process=False``, which keeps their
-vertices and normals as stored; glTF node transforms are applied here.
+different ``vn`` becomes two vertices. PLY and STL go through trimesh with ``process=False``, which keeps their
+vertices and normals as stored. glTF and GLB are read by :mod:`photometria.io.gltf` (node
+transforms, the scene's nodes, per-primitive materials), which trimesh gets wrong in places.
 
 Material mapping (into :class:`photometria.scene.Material`):
 
@@ -23,14 +24,13 @@ Material mapping (into :class:`photometria.scene.Material`):
   material is "blinn-phong" if it has a non-zero ``Ks`` and "lambert" otherwise. Missing keys take
   Material's defaults. Texture maps are ignored (with a warning).
 - glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
-  material; ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits).
-  Metallic, roughness and textures are ignored.
+  material; with ``metallicFactor`` or ``roughnessFactor``, a "blinn-phong" approximation;
+  ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits). The mapping is
+  documented in :mod:`photometria.io.gltf`. Textures are ignored.
 """
 
 from __future__ import annotations
 
-import json
-import struct
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -204,6 +204,9 @@ def load_mesh(path) -> list[MeshPart]:
                                _EXPECTED_FORMAT, file=path)
     if ext == ".obj":
         raw = _load_obj(path)
+    elif ext in (".gltf", ".glb"):
+        from .gltf import gltf_mesh_parts
+        raw = gltf_mesh_parts(path)
     else:
         raw = _load_with_trimesh(path, ext)
     parts, dropped = [], 0
@@ -649,28 +652,13 @@ def _trimesh_error(path: Path, ext: str, err: Exception) -> PhotometriaError:
 def _load_with_trimesh(path: Path, ext: str):
     import trimesh
 
-    if ext == ".gltf":
-        # A syntax error gets its line here; trimesh would only say that a key is missing.
-        try:
-            json.loads(path.read_bytes().decode("utf-8"))
-        except UnicodeDecodeError:
-            raise PhotometriaError("not a text glTF file", "a JSON .gltf file (or a binary .glb)", file=path) from None
-        except json.JSONDecodeError as e:
-            raise PhotometriaError(f"invalid glTF JSON: {e.msg}", "a JSON .gltf file", file=path, line=e.lineno) from None
-        except OSError as e:
-            raise PhotometriaError(f"cannot read the mesh: {e.strerror or e}", "a readable file", file=path) from None
     try:
-        if ext in (".gltf", ".glb"):
-            loaded = trimesh.load(str(path), force="scene", process=False)
-        else:
-            loaded = trimesh.load(str(path), force="mesh", process=False)
+        loaded = trimesh.load(str(path), force="mesh", process=False)
     except PhotometriaError:
         raise
     except Exception as e:  # trimesh raises many kinds (ValueError, KeyError, struct.error, ...)
         raise _trimesh_error(path, ext, e) from None
 
-    if ext in (".gltf", ".glb"):
-        return _gltf_parts(path, loaded, ext)
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
         raise PhotometriaError("the mesh has no valid triangle (no faces in the file)",
                                "at least one triangle of non-zero area", file=path)
@@ -703,106 +691,3 @@ def _ply_normals(mesh, n_vertices: int):
     except (TypeError, ValueError):
         pass
     return None
-
-
-def _gltf_json(path: Path, ext: str) -> dict:
-    """The glTF's JSON document (the first chunk of a .glb)."""
-    try:
-        data = path.read_bytes()
-        if ext == ".glb":
-            magic, _version, _length = struct.unpack_from("<4sII", data, 0)
-            chunk_len, chunk_type = struct.unpack_from("<II", data, 12)
-            if magic != b"glTF" or chunk_type != 0x4E4F534A:  # "JSON"
-                return {}
-            data = data[20:20 + chunk_len]
-        doc = json.loads(data.decode("utf-8"))
-        return doc if isinstance(doc, dict) else {}
-    except (OSError, ValueError, struct.error, UnicodeDecodeError):
-        return {}
-
-
-def _gltf_factor_materials(doc: dict) -> dict:
-    """name -> (baseColorFactor rgb, emission rgb) from the glTF JSON, for uniquely named materials."""
-    by_name: dict = {}
-    counts: dict = {}
-    for m in doc.get("materials", []) or []:
-        if not isinstance(m, dict):
-            continue
-        name = m.get("name")
-        counts[name] = counts.get(name, 0) + 1
-        pbr = m.get("pbrMetallicRoughness") or {}
-        base = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
-        emissive = m.get("emissiveFactor", [0.0, 0.0, 0.0])
-        strength = ((m.get("extensions") or {}).get("KHR_materials_emissive_strength") or {}).get("emissiveStrength", 1.0)
-        textured = "baseColorTexture" in pbr or "emissiveTexture" in m
-        try:
-            by_name[name] = (tuple(float(c) for c in base[:3]), tuple(float(c) * float(strength) for c in emissive[:3]), textured)
-        except (TypeError, ValueError):
-            continue
-    return {k: v for k, v in by_name.items() if k is not None and counts[k] == 1}
-
-
-def _gltf_material(tm_material, table: dict, path: Path, notes: set) -> Optional[Material]:
-    if tm_material is None:
-        return None
-    name = getattr(tm_material, "name", None)
-    if name in table:
-        kd, emission, textured = table[name]
-    else:
-        # Not uniquely named in the JSON: trimesh's copy (8-bit colour).
-        base = getattr(tm_material, "baseColorFactor", None)
-        kd = (1.0, 1.0, 1.0) if base is None else tuple(float(c) / 255.0 for c in np.asarray(base).reshape(-1)[:3])
-        em = getattr(tm_material, "emissiveFactor", None)
-        emission = (0.0, 0.0, 0.0) if em is None else tuple(float(c) for c in np.asarray(em).reshape(-1)[:3])
-        textured = getattr(tm_material, "baseColorTexture", None) is not None
-    if textured:
-        notes.add("textures")
-    try:
-        return Material(model="lambert", kd=kd, emission=emission if max(emission) > 0 else None, name=name or "")
-    except PhotometriaError as e:
-        raise e.located(file=path, key_prefix=f"material {name!r}") from None
-
-
-def _gltf_parts(path: Path, scene, ext: str):
-    import trimesh
-
-    from ..geometry.transforms import flip_faces, flips_winding, transform_normals, transform_points
-
-    table = _gltf_factor_materials(_gltf_json(path, ext))
-    notes: set = set()
-    out = []
-    skipped = 0
-    for node in scene.graph.nodes_geometry:
-        T, gname = scene.graph[node]
-        g = scene.geometry.get(gname)
-        if not isinstance(g, trimesh.Trimesh):
-            skipped += 1  # lines or points: nothing to shade
-            continue
-        if len(g.faces) == 0:
-            continue
-        # Only the file's own NORMAL attribute: trimesh keeps it in its cache when it was given,
-        # and computes normals lazily (uncached) otherwise.
-        N = np.asarray(g.vertex_normals, dtype=np.float64) if "vertex_normals" in g._cache else None
-        V = np.asarray(g.vertices, dtype=np.float64)
-        F = np.asarray(g.faces, dtype=np.int64)
-        T = np.asarray(T, dtype=np.float64)
-        # Check before transforming: a NaN would otherwise be reported at the wrong stage.
-        check_vertices(V, source=path)
-        if N is not None:
-            check_vertices(N, source=path, what="normal")
-        if not np.allclose(T, np.eye(4)):
-            V = transform_points(T, V)
-            if N is not None:
-                N = transform_normals(T, N)
-            if flips_winding(T):
-                F = flip_faces(F)
-        material = _gltf_material(getattr(getattr(g, "visual", None), "material", None), table, path, notes)
-        out.append((V, F, N, material, str(node), None))
-    if skipped:
-        warn(f"{path}: skipped {_plural(skipped, 'line or point primitive')}")
-    if "textures" in notes:
-        warn(f"{path}: textures are ignored; using the material's colour factors")
-    if not out:
-        raise PhotometriaError("the mesh has no valid triangle (no triangle primitives in the file)",
-                               "at least one triangle of non-zero area", file=path)
-    return out

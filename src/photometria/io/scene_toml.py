@@ -493,6 +493,9 @@ def parse_scene(text: str, path="<string>") -> Scene:
                                file=file, line=line) from None
     except ValueError as e:  # e.g. an integer literal beyond Python's digit limit
         raise PhotometriaError(f"TOML value error: {e}", "valid TOML 1.0, see toml.io", file=file) from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise PhotometriaError("TOML nested too deeply", "arrays and tables nested a few levels deep",
+                               file=file) from None
     return _Loader(text, path).load(data)
 
 

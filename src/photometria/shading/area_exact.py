@@ -15,8 +15,9 @@
   Phong J_p(r, n), both over the polygon clipped at the horizon and at the plane r·u = 0 (so that
   max(0, r·u)^p is what is integrated).
 * Blinn-Phong, and Phong with a non-integer exponent: adaptive Gauss–Legendre quadrature over the
-  clipped polygon in the light's plane; a triangle is split in four until two rule orders agree to
-  ``QUAD_TOL`` (documented accuracy: within 1%, in practice far better).
+  clipped polygon in the light's plane; a triangle is split in four until Gauss–Legendre orders 2
+  and 4 agree within its share of an error budget of ``QUAD_TOL`` (0.1%) of the integral
+  (documented accuracy: within 1%; the tests measure it).
 A disk's specular term uses a regular polygon of ``DISK_POLYGON`` sides with the disk's area.
 """
 
@@ -35,11 +36,14 @@ from .records import (A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE, A_TWO_S
                       MODEL_PHONG)
 
 MAX_POLY = 16          # vertices of a polygon after two clips (input ≤ MAX_POLY − 2)
-DISK_POLYGON = 96      # sides of the polygon that stands in for a disk in the specular term
-QUAD_TOL = 1e-4        # relative agreement of the two quadrature orders before a triangle is accepted
-QUAD_MAX_DEPTH = 8
+DISK_POLYGON = 96      # sides of the polygon that stands in for a disk in Arvo's (Phong) specular term
+DISK_POLYGON_QUAD = 32  # ... and in the quadrature (Blinn-Phong) one, where each side costs evaluations
+QUAD_TOL = 1e-3        # error budget, relative to the integral, for the adaptive quadrature
+QUAD_MAX_DEPTH = 5
 
-# Gauss–Legendre nodes and weights on [0, 1], orders 2 and 4 (the adaptive pair).
+# Gauss–Legendre nodes and weights on [0, 1], orders 1, 2 and 4 (the adaptive ladder).
+GL1_X = np.array([0.5])
+GL1_W = np.array([1.0])
 _x2, _w2 = np.polynomial.legendre.leggauss(2)
 _x4, _w4 = np.polynomial.legendre.leggauss(4)
 GL2_X = 0.5 * (_x2 + 1.0)
@@ -278,9 +282,19 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
     A = tri[0]
     B = tri[1]
     C = tri[2]
+    # A first estimate of the whole integral sets an absolute error budget, shared out among the
+    # pieces (a quarter per split), so that pieces which hardly contribute are not refined.
+    estimate = 0.0
+    for k in range(1, count - 1):
+        for c in range(3):
+            A[c] = R[0, c]
+            B[c] = R[k, c]
+            C[c] = R[k + 1, c]
+        estimate += _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                   r0, r1, r2, p, wc)
+    budget = QUAD_TOL * abs(estimate) + 1e-300
     total = 0.0
     for k in range(1, count - 1):
-        top = 0
         for c in range(3):
             stack[0, 0, c] = R[0, c]
             stack[0, 1, c] = R[k, c]
@@ -294,9 +308,15 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
                 B[c] = stack[top, 1, c]
                 C[c] = stack[top, 2, c]
             lev = depth[top]
-            lo = _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
-            hi = _triangle_rule(A, B, C, GL4_X, GL4_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
-            if lev >= QUAD_MAX_DEPTH or abs(hi - lo) <= QUAD_TOL * abs(hi) + 1e-14:
+            share = budget / ((count - 2) * 4.0 ** lev)
+            # Orders 1, 2, then 4: small pieces (most of a finely tessellated light) stop early.
+            lo = _triangle_rule(A, B, C, GL1_X, GL1_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
+            hi = _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
+            if abs(hi - lo) > share:
+                lo = hi
+                hi = _triangle_rule(A, B, C, GL4_X, GL4_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                    r0, r1, r2, p, wc)
+            if lev >= QUAD_MAX_DEPTH or abs(hi - lo) <= share:
                 total += hi
                 continue
             # Split at the edge midpoints into four.
@@ -317,17 +337,18 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
 
 
 @njit(cache=True)
-def light_polygon(rec, area_vertices, x0, x1, x2, out):
-    """The light's polygon as vectors from x into out; a disk becomes its equal-area regular polygon."""
+def light_polygon(rec, area_vertices, x0, x1, x2, out, sides):
+    """The light's polygon as vectors from x into out; a disk becomes its equal-area regular polygon
+    of ``sides`` sides."""
     if rec[A_SHAPE] == AREA_DISK:
-        phi = 2.0 * math.pi / DISK_POLYGON
+        phi = 2.0 * math.pi / sides
         rr = rec[A_RADIUS] * math.sqrt(phi / math.sin(phi))
-        for k in range(DISK_POLYGON):
+        for k in range(sides):
             ca = math.cos(k * phi)
             sa = math.sin(k * phi)
             for c in range(3):
                 out[k, c] = rec[A_CENTER + c] + rr * (ca * rec[A_E1 + c] + sa * rec[A_E2 + c]) - (x0, x1, x2)[c]
-        return DISK_POLYGON
+        return sides
     start = int(rec[A_VERT_START])
     count = int(rec[A_VERT_COUNT])
     out[0, 0] = 0.0
@@ -471,7 +492,8 @@ def area_light_integrals(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, 
         return d_sum, s_sum
     if not emits_toward(rec, x0, x1, x2):
         return 0.0, 0.0
-    count = light_polygon(rec, area_vertices, x0, x1, x2, buf)
+    sides = DISK_POLYGON if model == MODEL_PHONG else DISK_POLYGON_QUAD
+    count = light_polygon(rec, area_vertices, x0, x1, x2, buf, sides)
     ln0 = rec[A_NORMAL]; ln1 = rec[A_NORMAL + 1]; ln2 = rec[A_NORMAL + 2]
     if rec[A_SHAPE] == AREA_DISK:
         m = clip_polygon(buf, count, n0, n1, n2, buf2)

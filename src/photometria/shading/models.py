@@ -67,6 +67,21 @@ def specular_normalization(model, p):
 
 
 @njit(cache=True)
+def brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, p, spec_norm, n0, n1, n2, l0, l1, l2, v0, v1, v2):
+    """``brdf_normalized`` from the material's numbers (no record): f = kd/π + ks·spec_norm·lobe per sr.
+
+    ``spec_norm`` is ``specular_normalization(model, p)``, computed once per shading point by
+    the caller. Returns (f_r, f_g, f_b); 0 where n·l ≤ 0.
+    """
+    if n0 * l0 + n1 * l1 + n2 * l2 <= 0.0:
+        return 0.0, 0.0, 0.0
+    s = 0.0
+    if model == MODEL_PHONG or model == MODEL_BLINN_PHONG:
+        s = spec_norm * specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
+    return kd0 * INV_PI + ks0 * s, kd1 * INV_PI + ks1 * s, kd2 * INV_PI + ks2 * s
+
+
+@njit(cache=True)
 def brdf_normalized(mat, n0, n1, n2, l0, l1, l2, v0, v1, v2):
     """The normalized BRDF f(l, v) of SPEC §3 (per steradian) for a material record, as (f_r, f_g, f_b).
 
@@ -74,13 +89,8 @@ def brdf_normalized(mat, n0, n1, n2, l0, l1, l2, v0, v1, v2):
     max(0, n·h)^p (none for Lambert). n, l, v are unit vectors; where n·l ≤ 0 the light
     contributes nothing and f is returned as 0 (specular included).
     """
-    if n0 * l0 + n1 * l1 + n2 * l2 <= 0.0:
-        return 0.0, 0.0, 0.0
     model = int(mat[M_MODEL])
-    d = INV_PI
-    s = 0.0
-    if model == MODEL_PHONG or model == MODEL_BLINN_PHONG:
-        p = mat[M_P]
-        s = specular_normalization(model, p) * specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
-    return (mat[M_KD] * d + mat[M_KS] * s, mat[M_KD + 1] * d + mat[M_KS + 1] * s,
-            mat[M_KD + 2] * d + mat[M_KS + 2] * s)
+    p = mat[M_P]
+    return brdf_normalized_terms(model, mat[M_KD], mat[M_KD + 1], mat[M_KD + 2], mat[M_KS], mat[M_KS + 1],
+                                 mat[M_KS + 2], p, specular_normalization(model, p), n0, n1, n2, l0, l1, l2,
+                                 v0, v1, v2)

@@ -33,18 +33,18 @@ import math
 import time
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.lights import light_arrival
-from ..shading.models import brdf_normalized
-from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD
+from ..shading.models import brdf_normalized_terms, specular_normalization
+from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KS, M_MODEL, M_P
 from .rng import (D_DIR_U1, D_DIR_U2, D_LIGHT_PICK, D_LIGHT_U1, D_LIGHT_U2, D_LOBE, D_PIXEL_X,
                   D_PIXEL_Y, D_ROULETTE, path_key, uniform)
-from .sampling import brdf_pdf, power_heuristic, sample_brdf, specular_probability
+from .sampling import lobe_probability, mixture_pdf, power_heuristic, sample_mixture
 
 FAR = 1e30             # tfar of rays that may go to infinity (float32-safe)
-ROULETTE_START = 3     # the first vertex at which Russian roulette may end a path
+ROULETTE_START = 2     # the first vertex at which Russian roulette may end a path (after its first reflection)
 ROULETTE_MAX = 0.95    # the largest survival probability (bounds the path length)
 TARGET_PATHS = 1 << 18  # paths per batch: big enough to keep Embree and numba busy
 
@@ -59,21 +59,21 @@ STRATEGIES = {"mis": STRATEGY_MIS, "light": STRATEGY_LIGHT, "brdf": STRATEGY_BRD
 # Camera rays
 
 
-@njit(cache=True, parallel=True)
-def camera_rays(n, pix0, npix, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h,
-                keys, pixels, org, dirs):
-    """Start path p: pixel pix0 + p mod npix, sample s0 + p div npix, jittered over the pixel square.
+@njit(cache=True, nogil=True)
+def camera_rays(p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h, keys, org, dirs):
+    """Start the paths p0 … p0 + m − 1 of a batch; path p is pixel pix0 + p mod npix, sample
+    s0 + p div npix, jittered over the pixel square. Writes entries 0 … m − 1 of the outputs.
 
     Perspective (SPEC §5): through ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) on the image plane at
     distance 1; orthographic: from eye + x·h·W/H·right + y·h·up along forward, h the half height.
     """
     aspect = W / H
-    for p in prange(n):
+    for r in range(m):
+        p = p0 + r
         q = pix0 + p % npix
         s = s0 + p // npix
         key = path_key(seed, q, s)
-        keys[p] = key
-        pixels[p] = q
+        keys[r] = key
         i = q % W
         j = q // W
         x = 2.0 * (i + uniform(key, 0, D_PIXEL_X)) / W - 1.0
@@ -82,8 +82,8 @@ def camera_rays(n, pix0, npix, s0, W, H, seed, eye, fwd, right, up, tan_half, or
             x *= half_h * aspect
             y *= half_h
             for d in range(3):
-                org[p, d] = eye[d] + x * right[d] + y * up[d]
-                dirs[p, d] = fwd[d]
+                org[r, d] = eye[d] + x * right[d] + y * up[d]
+                dirs[r, d] = fwd[d]
         else:
             x *= tan_half * aspect
             y *= tan_half
@@ -91,12 +91,12 @@ def camera_rays(n, pix0, npix, s0, W, H, seed, eye, fwd, right, up, tan_half, or
             d1 = fwd[1] + x * right[1] + y * up[1]
             d2 = fwd[2] + x * right[2] + y * up[2]
             ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            org[p, 0] = eye[0]
-            org[p, 1] = eye[1]
-            org[p, 2] = eye[2]
-            dirs[p, 0] = d0 / ln
-            dirs[p, 1] = d1 / ln
-            dirs[p, 2] = d2 / ln
+            org[r, 0] = eye[0]
+            org[r, 1] = eye[1]
+            org[r, 2] = eye[2]
+            dirs[r, 0] = d0 / ln
+            dirs[r, 1] = d1 / ln
+            dirs[r, 2] = d2 / ln
 
 
 # ----------------------------------------------------------------------------------------------
@@ -117,13 +117,51 @@ def _pick_light(cdf, u):
     return lo
 
 
-@njit(cache=True, parallel=True)
-def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
+@njit(cache=True, inline="always")
+def _ray_triangle(o0, o1, o2, d0, d1, d2, P, F, t):
+    """(t, u, v) of the ray o + t·d on triangle t's plane (Möller & Trumbore 1997), u, v clamped to it.
+
+    Embree found the triangle; this recomputes the hit in float64. t < 0 where the ray is
+    parallel to the plane (a degenerate hit, dropped).
+    """
+    a = F[t, 0]
+    b = F[t, 1]
+    c = F[t, 2]
+    e10 = P[b, 0] - P[a, 0]
+    e11 = P[b, 1] - P[a, 1]
+    e12 = P[b, 2] - P[a, 2]
+    e20 = P[c, 0] - P[a, 0]
+    e21 = P[c, 1] - P[a, 1]
+    e22 = P[c, 2] - P[a, 2]
+    q0 = d1 * e22 - d2 * e21
+    q1 = d2 * e20 - d0 * e22
+    q2 = d0 * e21 - d1 * e20
+    det = e10 * q0 + e11 * q1 + e12 * q2
+    if det == 0.0:
+        return -1.0, 0.0, 0.0
+    inv = 1.0 / det
+    s0 = o0 - P[a, 0]
+    s1 = o1 - P[a, 1]
+    s2 = o2 - P[a, 2]
+    u = (s0 * q0 + s1 * q1 + s2 * q2) * inv
+    r0 = s1 * e12 - s2 * e11
+    r1 = s2 * e10 - s0 * e12
+    r2 = s0 * e11 - s1 * e10
+    v = (d0 * r0 + d1 * r1 + d2 * r2) * inv
+    th = (e20 * r0 + e21 * r1 + e22 * r2) * inv
+    u = min(max(u, 0.0), 1.0)
+    v = min(max(v, 0.0), 1.0 - u)
+    return th, u, v
+
+
+@njit(cache=True, nogil=True)
+def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
                P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
                light_cdf, light_sel, ambient, background, eps,
                keys, beta, radiance, pdf_prev, aov_depth, aov_normal, aov_albedo,
                next_org, next_dir, cont, s_org, s_dir, s_tfar, s_val, s_ok):
-    """Shade the hits of bounce k for the live paths ``idx`` (the rays ``org``, ``dirs``).
+    """Shade the hits of bounce k for the live paths ``idx`` (rays ``org``, ``dirs``; ``prim`` the
+    triangle each hits, −1 for none).
 
     Adds emission to ``radiance``, writes this vertex's shadow rays (``s_*``, S slots per live
     path: the punctual lights, then the area-light sample; ``s_ok`` marks the slots in use and
@@ -133,18 +171,14 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
     n_lights = lights.shape[0]
     S = s_ok.shape[1]
     use_area = light_cdf.shape[0] > 0 and strategy != 2
-    for j in prange(n):
+    for j in range(n):
         p = idx[j]
         cont[j] = False
         for s in range(S):
             s_ok[j, s] = False
-        d0 = float(dirs[j, 0])
-        d1 = float(dirs[j, 1])
-        d2 = float(dirs[j, 2])
-        dl = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        w0 = -d0 / dl
-        w1 = -d1 / dl
-        w2 = -d2 / dl
+        d0 = np.float64(dirs[j, 0])
+        d1 = np.float64(dirs[j, 1])
+        d2 = np.float64(dirs[j, 2])
         b0 = beta[p, 0]
         b1 = beta[p, 1]
         b2 = beta[p, 2]
@@ -160,9 +194,16 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
                 radiance[p, 1] += b1 * ambient[1]
                 radiance[p, 2] += b2 * ambient[2]
             continue
-        # The hit point, from the barycentrics (on the triangle's plane in float64).
-        u = float(bu[j])
-        v = float(bv[j])
+        th, u, v = _ray_triangle(np.float64(org[j, 0]), np.float64(org[j, 1]), np.float64(org[j, 2]),
+                                 d0, d1, d2, P, F, t)
+        if th < 0.0:
+            continue
+        dl = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        th *= dl                 # distance along the ray (its direction need not be unit)
+        w0 = -d0 / dl            # toward the viewer
+        w1 = -d1 / dl
+        w2 = -d2 / dl
+        # The hit point on the triangle's plane, in float64.
         a = F[t, 0]
         b = F[t, 1]
         c = F[t, 2]
@@ -187,42 +228,52 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
             n0 = g0
             n1 = g1
             n2 = g2
-        if g0 * w0 + g1 * w1 + g2 * w2 < 0.0:
-            g0 = -g0
-            g1 = -g1
-            g2 = -g2
-            n0 = -n0
-            n1 = -n1
-            n2 = -n2
-        mat = materials[tri_material[t]]
-        if k == 1:
-            aov_depth[p] = float(t_hit[j])
-            aov_normal[p, 0] = n0
-            aov_normal[p, 1] = n1
-            aov_normal[p, 2] = n2
-            for d in range(3):
-                aov_albedo[p, d] = mat[M_KD + d]
-        # Emission (the rendering equation's L_e), seen along −d.
+        facing = g0 * w0 + g1 * w1 + g2 * w2
+        # Emission (the rendering equation's L_e), toward the viewer, by the unflipped normal.
         lk = tri_light[t]
         if lk >= 0:
-            rec = area[lk]
-            ce = emitted_cosine_at(rec, NG[t, 0], NG[t, 1], NG[t, 2], w0, w1, w2)
+            ce = emitted_cosine_at(area[lk], g0, g1, g2, w0, w1, w2)
             if ce > 0.0:
                 wgt = 1.0
                 if k > 1 and light_sel[lk] > 0.0:
                     if strategy == 1:
                         wgt = 0.0
                     elif strategy == 0:
-                        th = float(t_hit[j])
-                        pdf_l = light_sel[lk] * th * th / (rec[A_AREA] * ce)
+                        pdf_l = light_sel[lk] * th * th / (area[lk, A_AREA] * ce)
                         wgt = power_heuristic(pdf_prev[p], pdf_l)
-                radiance[p, 0] += b0 * wgt * rec[A_RADIANCE]
-                radiance[p, 1] += b1 * wgt * rec[A_RADIANCE + 1]
-                radiance[p, 2] += b2 * wgt * rec[A_RADIANCE + 2]
+                radiance[p, 0] += b0 * wgt * area[lk, A_RADIANCE]
+                radiance[p, 1] += b1 * wgt * area[lk, A_RADIANCE + 1]
+                radiance[p, 2] += b2 * wgt * area[lk, A_RADIANCE + 2]
+        if facing < 0.0:
+            g0 = -g0
+            g1 = -g1
+            g2 = -g2
+            n0 = -n0
+            n1 = -n1
+            n2 = -n2
+        m = tri_material[t]
+        model = int(materials[m, M_MODEL])
+        kd0 = materials[m, M_KD]
+        kd1 = materials[m, M_KD + 1]
+        kd2 = materials[m, M_KD + 2]
+        ks0 = materials[m, M_KS]
+        ks1 = materials[m, M_KS + 1]
+        ks2 = materials[m, M_KS + 2]
+        pe = materials[m, M_P]
+        if k == 1:
+            aov_depth[p] = th
+            aov_normal[p, 0] = n0
+            aov_normal[p, 1] = n1
+            aov_normal[p, 2] = n2
+            aov_albedo[p, 0] = kd0
+            aov_albedo[p, 1] = kd1
+            aov_albedo[p, 2] = kd2
         if k > max_depth:
             continue
-        if specular_probability(mat) < 0.0:
+        ps = lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2)
+        if ps < 0.0:
             continue  # black (an area light's own surface): reflects nothing
+        sn = specular_normalization(model, pe)
         key = keys[p]
         # Next-event estimation, punctual lights: one shadow ray each.
         for i in range(n_lights):
@@ -230,7 +281,8 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
             cos_l = n0 * lx + n1 * ly + n2 * lz
             if cos_l <= 0.0 or max(e0, max(e1, e2)) <= 0.0:
                 continue
-            f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                               n0, n1, n2, lx, ly, lz, w0, w1, w2)
             c0 = b0 * f0 * e0 * cos_l
             c1 = b1 * f1 * e1 * cos_l
             c2 = b2 * f2 * e2 * cos_l
@@ -268,8 +320,9 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
                     pdf_l = light_sel[lk] * pdf_area * dist * dist / ce
                     wgt = 1.0
                     if strategy == 0:
-                        wgt = power_heuristic(pdf_l, brdf_pdf(mat, n0, n1, n2, w0, w1, w2, lx, ly, lz))
-                    f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                        wgt = power_heuristic(pdf_l, mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz))
+                    f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                       n0, n1, n2, lx, ly, lz, w0, w1, w2)
                     sc = wgt * cos_l / pdf_l
                     c0 = b0 * f0 * rec[A_RADIANCE] * sc
                     c1 = b1 * f1 * rec[A_RADIANCE + 1] * sc
@@ -296,14 +349,15 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
                         s_val[j, q, 2] = c2
                         s_ok[j, q] = True
         # BRDF sampling: the continuation of the path.
-        lx, ly, lz, pdf, ok = sample_brdf(mat, n0, n1, n2, w0, w1, w2, uniform(key, k, D_LOBE),
-                                          uniform(key, k, D_DIR_U1), uniform(key, k, D_DIR_U2))
+        lx, ly, lz, pdf, ok = sample_mixture(model, ps, pe, n0, n1, n2, w0, w1, w2, uniform(key, k, D_LOBE),
+                                             uniform(key, k, D_DIR_U1), uniform(key, k, D_DIR_U2))
         if not ok:
             continue
         cos_l = n0 * lx + n1 * ly + n2 * lz
         if cos_l <= 0.0:
             continue
-        f0, f1, f2 = brdf_normalized(mat, n0, n1, n2, lx, ly, lz, w0, w1, w2)
+        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                           n0, n1, n2, lx, ly, lz, w0, w1, w2)
         sc = cos_l / pdf
         b0 *= f0 * sc
         b1 *= f1 * sc
@@ -311,7 +365,7 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
         bmax = max(b0, max(b1, b2))
         if not (bmax > 0.0) or not math.isfinite(bmax):
             continue
-        if k >= ROULETTE_START:
+        if k >= rr_start:
             q_surv = min(ROULETTE_MAX, bmax)
             if uniform(key, k, D_ROULETTE) >= q_surv:
                 continue
@@ -332,31 +386,58 @@ def shade_hits(k, max_depth, strategy, idx, org, dirs, t_hit, prim, bu, bv,
         cont[j] = True
 
 
-@njit(cache=True, parallel=True)
-def add_unoccluded(idx, s_ok, s_val, blocked_at, blocked, radiance):
-    """Add each live path's shadow-ray contributions that nothing blocks, in slot order."""
+@njit(cache=True, nogil=True)
+def gather_shadow_rays(s_ok, s_org, s_dir, s_tfar, org, dirs, tfar, at):
+    """Pack the slots in use into contiguous rays (in slot order); ``at[slot]`` is each one's ray.
+
+    Returns the number of rays.
+    """
+    n, S = s_ok.shape
+    r = 0
+    for j in range(n):
+        for s in range(S):
+            if s_ok[j, s]:
+                for d in range(3):
+                    org[r, d] = s_org[j, s, d]
+                    dirs[r, d] = s_dir[j, s, d]
+                tfar[r] = s_tfar[j, s]
+                at[j * S + s] = r
+                r += 1
+    return r
+
+
+@njit(cache=True, nogil=True)
+def finish_bounce(idx, s_ok, s_val, blocked_at, blocked, radiance, cont, next_org, next_dir,
+                  out_idx, out_org, out_dir):
+    """Add each live path's unblocked shadow-ray contributions (in slot order), then pack the
+    paths that go on (``cont``) with their next rays into ``out_*``; returns how many go on."""
     S = s_ok.shape[1]
-    for j in prange(idx.shape[0]):
+    r = 0
+    for j in range(idx.shape[0]):
         p = idx[j]
         for s in range(S):
-            if not s_ok[j, s]:
-                continue
-            if blocked[blocked_at[j * S + s]]:
-                continue
-            radiance[p, 0] += s_val[j, s, 0]
-            radiance[p, 1] += s_val[j, s, 1]
-            radiance[p, 2] += s_val[j, s, 2]
+            if s_ok[j, s] and not blocked[blocked_at[j * S + s]]:
+                radiance[p, 0] += s_val[j, s, 0]
+                radiance[p, 1] += s_val[j, s, 1]
+                radiance[p, 2] += s_val[j, s, 2]
+        if cont[j]:
+            out_idx[r] = p
+            for d in range(3):
+                out_org[r, d] = next_org[j, d]
+                out_dir[r, d] = next_dir[j, d]
+            r += 1
+    return r
 
 
-@njit(cache=True, parallel=True)
-def accumulate(n, pix0, npix, radiance, aov_depth, aov_normal, aov_albedo, count, rgb_sum, rgb_sq,
-               depth_sum, depth_hits, normal_sum, albedo_sum):
-    """Add the finished paths to their pixels' sums, each pixel in sample order (deterministic).
+@njit(cache=True, nogil=True)
+def accumulate(q0, q1, per_pixel, npix, pix0, radiance, aov_depth, aov_normal, aov_albedo, count, rgb_sum,
+               rgb_sq, depth_sum, depth_hits, normal_sum, albedo_sum):
+    """Add a batch's finished paths to the sums of its pixels q0 … q1 − 1 (of the batch's npix,
+    path s·npix + q), each pixel in sample order: the sums do not depend on the thread count.
 
     A non-finite path value (none should occur) counts as 0 so that no NaN reaches an image.
     """
-    per_pixel = n // npix
-    for q in prange(npix):
+    for q in range(q0, q1):
         gq = pix0 + q
         count[gq] += per_pixel
         for s in range(per_pixel):
@@ -490,6 +571,14 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     s_tfar = np.empty((n_max, S_alloc), dtype=np.float32)
     s_val = np.empty((n_max, S_alloc, 3))
     s_ok = np.zeros((n_max, S_alloc), dtype=np.bool_)
+    far = np.full(n_max, FAR, dtype=np.float32)
+    sh_org = np.empty((n_max * S_alloc, 3), dtype=np.float32)     # the shadow rays, packed
+    sh_dir = np.empty((n_max * S_alloc, 3), dtype=np.float32)
+    sh_tfar = np.empty(n_max * S_alloc, dtype=np.float32)
+    sh_at = np.zeros(n_max * S_alloc, dtype=np.int64)
+    idx_buf = (np.empty(n_max, dtype=np.int64), np.empty(n_max, dtype=np.int64))
+    ray_org = (org, np.empty((n_max, 3), dtype=np.float32))       # rays of the live paths
+    ray_dir = (dirs, np.empty((n_max, 3), dtype=np.float32))
 
     sums = (np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)), np.zeros((npix_total, 3)),
             np.zeros(npix_total), np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)),
@@ -513,42 +602,39 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
         aov_depth[:n] = np.inf
         aov_normal[:n] = 0.0
         aov_albedo[:n] = 0.0
-        idx = np.arange(n, dtype=np.int64)
+        flip = 0
+        idx_buf[0][:n] = np.arange(n, dtype=np.int64)
+        idx = idx_buf[0][:n]
         o, d = org[:n], dirs[:n]
         k = 1
         while idx.shape[0]:
             m = idx.shape[0]
-            tf = np.full(m, FAR, dtype=np.float32)
             if ray_scene is not None:
-                t_hit, prim, bu, bv = ray_scene.intersect(o, d, tf, threads)
+                prim = ray_scene.closest(o, d, far[:m], threads)
             else:
-                t_hit, prim = tf, np.full(m, -1, dtype=np.int32)
-                bu = bv = np.zeros(m, dtype=np.float32)
+                prim = np.full(m, -1, dtype=np.int32)
             n_rays += m
-            shade_hits(k, st.max_depth, strat, idx, o, d, t_hit, prim, bu, bv, P, N, F, NG, tri_material,
+            shade_hits(k, st.max_depth, strat, ROULETTE_START, idx, o, d, prim, P, N, F, NG, tri_material,
                        tri_light, materials, lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel,
                        ambient, background, eps, keys, beta, radiance, pdf_prev, aov_depth, aov_normal,
                        aov_albedo, next_org[:m], next_dir[:m], cont[:m], s_org[:m], s_dir[:m], s_tfar[:m],
                        s_val[:m], s_ok[:m])
             if S:
-                ok = s_ok[:m, :S].reshape(-1)
-                sel = np.flatnonzero(ok)
-                if sel.shape[0]:
-                    so = s_org[:m, :S].reshape(-1, 3)[sel]
-                    sd = s_dir[:m, :S].reshape(-1, 3)[sel]
-                    stf = s_tfar[:m, :S].reshape(-1)[sel]
+                ns = gather_shadow_rays(s_ok[:m], s_org[:m], s_dir[:m], s_tfar[:m], sh_org, sh_dir, sh_tfar, sh_at)
+                if ns:
                     if ray_scene is not None:
-                        blocked = ray_scene.occluded(so, sd, stf, threads)
+                        blocked = ray_scene.occluded(sh_org[:ns], sh_dir[:ns], sh_tfar[:ns], threads)
                     else:
-                        blocked = np.zeros(sel.shape[0], dtype=np.bool_)
-                    n_rays += sel.shape[0]
-                    at = np.zeros(m * S, dtype=np.int64)
-                    at[sel] = np.arange(sel.shape[0])
-                    add_unoccluded(idx, s_ok[:m, :S], s_val[:m, :S], at, blocked, radiance)
-            c = cont[:m]
-            idx = idx[c]
-            o = next_org[:m][c]
-            d = next_dir[:m][c]
+                        blocked = np.zeros(ns, dtype=np.bool_)
+                    n_rays += ns
+                    add_unoccluded(idx, s_ok[:m], s_val[:m], sh_at, blocked, radiance)
+            # The paths that go on, with their next rays (ping-pong between two sets of buffers).
+            m2 = compact_paths(cont[:m], idx, next_org[:m], next_dir[:m], idx_buf[1 - flip], ray_org[1 - flip],
+                               ray_dir[1 - flip])
+            flip = 1 - flip
+            idx = idx_buf[flip][:m2]
+            o = ray_org[flip][:m2]
+            d = ray_dir[flip][:m2]
             k += 1
         accumulate(n, pix0, np_chunk, radiance, aov_depth, aov_normal, aov_albedo, *sums)
 

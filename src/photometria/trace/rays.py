@@ -31,21 +31,23 @@ class RayScene:
             self._faces = np.ascontiguousarray(faces, dtype=np.int32)
             TriangleMesh(self._scene, self._vertices, self._faces)
 
-    def _run(self, origins, directions, tfar, query, threads):
+    def _run(self, origins, directions, tfar, query, threads, output=None):
         n = origins.shape[0]
         origins = np.ascontiguousarray(origins, dtype=np.float32)
         directions = np.ascontiguousarray(directions, dtype=np.float32)
         tfar = np.ascontiguousarray(tfar, dtype=np.float32)
+        if output is None:
+            output = query == "INTERSECT"
         threads = max(1, min(int(threads), (n + 4095) // 4096))
         if threads == 1:
-            return [self._scene.run(origins, directions, dists=tfar, query=query, output=query == "INTERSECT")]
+            return [self._scene.run(origins, directions, dists=tfar.copy(), query=query, output=output or None)]
         bounds = np.linspace(0, n, threads + 1).astype(np.int64)
         results = [None] * threads
 
         def work(k):
             a, b = bounds[k], bounds[k + 1]
             results[k] = self._scene.run(origins[a:b], directions[a:b], dists=tfar[a:b].copy(), query=query,
-                                         output=query == "INTERSECT")
+                                         output=output or None)
 
         pool = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
         for th in pool:
@@ -78,3 +80,15 @@ class RayScene:
             p = parts[0]
             return p["tfar"], p["primID"], p["u"], p["v"]
         return tuple(np.concatenate([p[k] for p in parts]) for k in ("tfar", "primID", "u", "v"))
+
+    def closest(self, origins, directions, tfar, threads: int = 1) -> np.ndarray:
+        """The triangle each ray origin + t·direction (0 < t < tfar) hits first (int32, −1 = miss).
+
+        The cheapest closest-hit query (no distances or barycentrics come back); the path tracer
+        recomputes the hit on that triangle in float64.
+        """
+        n = origins.shape[0]
+        if self._scene is None or n == 0:
+            return np.full(n, -1, dtype=np.int32)
+        parts = self._run(origins, directions, tfar, "INTERSECT", threads, output=False)
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)

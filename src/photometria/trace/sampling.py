@@ -98,21 +98,27 @@ def blinn_half_dir(n0, n1, n2, p, u1, u2):
 
 
 @njit(cache=True, inline="always")
-def specular_probability(mat):
-    """The probability of sampling the specular lobe: luminance(ks)/(luminance(kd) + luminance(ks)); 0 for Lambert."""
-    wd = luminance(mat[M_KD], mat[M_KD + 1], mat[M_KD + 2])
-    if int(mat[M_MODEL]) == MODEL_LAMBERT:
+def lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2):
+    """The probability ps of sampling the specular lobe: luminance(ks)/(luminance(kd) + luminance(ks)).
+
+    0 for Lambert; −1 for a black material (nothing to sample).
+    """
+    wd = luminance(kd0, kd1, kd2)
+    if model == MODEL_LAMBERT:
         return 0.0 if wd > 0.0 else -1.0
-    ws = luminance(mat[M_KS], mat[M_KS + 1], mat[M_KS + 2])
+    ws = luminance(ks0, ks1, ks2)
     if wd + ws <= 0.0:
-        return -1.0  # black: nothing to sample
+        return -1.0
     return ws / (wd + ws)
 
 
 @njit(cache=True)
-def brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2):
-    """The pdf (per sr) with which ``sample_brdf`` returns the unit direction l at a point of shading normal n, view v."""
-    ps = specular_probability(mat)
+def mixture_pdf(model, ps, p, n0, n1, n2, v0, v1, v2, l0, l1, l2):
+    """The pdf (per sr) of direction l under the lobe mixture: (1 − ps)·cos θ/π + ps·specular pdf.
+
+    Phong: (p+1)/(2π)·max(0, l·r)^p with r the mirror direction of v; Blinn-Phong:
+    (p+1)/(2π)·max(0, n·h)^p/(4 v·h) with h = (v + l)/|v + l|.
+    """
     if ps < 0.0:
         return 0.0
     cos_l = n0 * l0 + n1 * l1 + n2 * l2
@@ -120,8 +126,6 @@ def brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2):
     if ps < 1.0 and cos_l > 0.0:
         pdf = (1.0 - ps) * cos_l * INV_PI
     if ps > 0.0:
-        model = int(mat[M_MODEL])
-        p = mat[M_P]
         if model == MODEL_PHONG:
             r0, r1, r2 = mirror(n0, n1, n2, v0, v1, v2)
             pdf += ps * cosine_power_pdf(r0 * l0 + r1 * l1 + r2 * l2, p)
@@ -141,40 +145,60 @@ def brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2):
 
 
 @njit(cache=True)
-def sample_brdf(mat, n0, n1, n2, v0, v1, v2, u_lobe, u1, u2):
-    """Sample a direction l for the normalized BRDF of ``mat`` (SPEC §3) at shading normal n, view v.
+def sample_mixture(model, ps, p, n0, n1, n2, v0, v1, v2, u_lobe, u1, u2):
+    """Sample l from the lobe mixture: returns (l0, l1, l2, pdf, ok) with pdf = ``mixture_pdf``.
 
-    Returns (l0, l1, l2, pdf, ok): ok is False where the sample fails (a specular sample whose
-    halfway vector faces away from v, or a black material); pdf is the mixture pdf per sr of
-    ``brdf_pdf``. Directions below the shading horizon are returned (the caller's cos θ clamps
-    them to zero).
+    u_lobe < ps picks the specular lobe. ok is False where the sample fails: a Blinn-Phong half
+    vector facing away from v (v·h ≤ 0, which reflects nothing), or a black material.
+    Directions below the shading horizon are returned; the caller's max(0, n·l) zeroes them.
     """
-    ps = specular_probability(mat)
     if ps < 0.0:
         return 0.0, 0.0, 1.0, 0.0, False
     if u_lobe >= ps:
         x, y, z = cosine_hemisphere(u1, u2)
         l0, l1, l2 = to_world(n0, n1, n2, x, y, z)
+    elif model == MODEL_PHONG:
+        r0, r1, r2 = mirror(n0, n1, n2, v0, v1, v2)
+        l0, l1, l2 = phong_lobe_dir(r0, r1, r2, p, u1, u2)
     else:
-        model = int(mat[M_MODEL])
-        p = mat[M_P]
-        if model == MODEL_PHONG:
-            r0, r1, r2 = mirror(n0, n1, n2, v0, v1, v2)
-            l0, l1, l2 = phong_lobe_dir(r0, r1, r2, p, u1, u2)
-        else:
-            h0, h1, h2 = blinn_half_dir(n0, n1, n2, p, u1, u2)
-            vh = v0 * h0 + v1 * h1 + v2 * h2
-            if vh <= 0.0:
-                return 0.0, 0.0, 1.0, 0.0, False
-            l0 = 2.0 * vh * h0 - v0
-            l1 = 2.0 * vh * h1 - v1
-            l2 = 2.0 * vh * h2 - v2
+        h0, h1, h2 = blinn_half_dir(n0, n1, n2, p, u1, u2)
+        vh = v0 * h0 + v1 * h1 + v2 * h2
+        if vh <= 0.0:
+            return 0.0, 0.0, 1.0, 0.0, False
+        l0 = 2.0 * vh * h0 - v0
+        l1 = 2.0 * vh * h1 - v1
+        l2 = 2.0 * vh * h2 - v2
     ln = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
     l0 /= ln
     l1 /= ln
     l2 /= ln
-    pdf = brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2)
+    pdf = mixture_pdf(model, ps, p, n0, n1, n2, v0, v1, v2, l0, l1, l2)
     return l0, l1, l2, pdf, pdf > 0.0
+
+
+@njit(cache=True, inline="always")
+def specular_probability(mat):
+    """``lobe_probability`` of a material record."""
+    return lobe_probability(int(mat[M_MODEL]), mat[M_KD], mat[M_KD + 1], mat[M_KD + 2],
+                            mat[M_KS], mat[M_KS + 1], mat[M_KS + 2])
+
+
+@njit(cache=True)
+def brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2):
+    """The pdf (per sr) with which ``sample_brdf`` returns the unit direction l at a point of shading normal n, view v."""
+    return mixture_pdf(int(mat[M_MODEL]), specular_probability(mat), mat[M_P], n0, n1, n2, v0, v1, v2, l0, l1, l2)
+
+
+@njit(cache=True)
+def sample_brdf(mat, n0, n1, n2, v0, v1, v2, u_lobe, u1, u2):
+    """Sample a direction l for the normalized BRDF of ``mat`` (SPEC §3) at shading normal n, view v.
+
+    Returns (l0, l1, l2, pdf, ok): the diffuse lobe with probability ∝ luminance(kd), the
+    specular lobe ∝ luminance(ks); pdf is the mixture's (``brdf_pdf``), as the one-sample MIS
+    model needs. ok is False where the sample fails.
+    """
+    return sample_mixture(int(mat[M_MODEL]), specular_probability(mat), mat[M_P], n0, n1, n2, v0, v1, v2,
+                          u_lobe, u1, u2)
 
 
 @njit(cache=True, inline="always")
@@ -188,5 +212,6 @@ def power_heuristic(pdf_a, pdf_b):
 
 
 __all__ = ["luminance", "orthonormal_basis", "to_world", "cosine_hemisphere", "cosine_power_dir",
-           "cosine_power_pdf", "mirror", "phong_lobe_dir", "blinn_half_dir", "specular_probability",
+           "cosine_power_pdf", "mirror", "phong_lobe_dir", "blinn_half_dir", "lobe_probability", "mixture_pdf", "sample_mixture",
+           "specular_probability",
            "brdf_pdf", "sample_brdf", "power_heuristic", "brdf_normalized"]

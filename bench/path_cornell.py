@@ -1,0 +1,222 @@
+"""Path tracer benchmark: Cornell boxes at 256×256, samples per second and noise (RMSE) per spp.
+
+Two scenes:
+
+* ``measured`` — examples/cornell.toml, the Cornell box at its measured size (photometria only);
+* ``mitsuba`` — Mitsuba 3's own ``mi.cornell_box()``, rebuilt triangle for triangle from the
+  scene Mitsuba describes (bench/peer_mitsuba.py --scene), so that both renderers draw the same
+  thing and can be compared at equal noise.
+
+For each spp (64 and 256 by default) the image is rendered ``--repeat`` times and timed (median
+wall clock, after a warm-up render that compiles the numba kernels); its RMSE (linear radiance,
+over all pixels and channels) is taken against a long reference render (``--ref-spp``, 4096 by
+default, another seed) cached under bench/ (``path_cornell_ref_*.npy``). Efficiency is
+1/(RMSE²·seconds): the higher, the less time to a given noise.
+
+Mitsuba, when ``--mitsuba-python`` names a Python that has it (bench/peer_mitsuba.py says how to
+set one up), renders the ``mitsuba`` scene in the same run, back to back, llvm_ad_rgb and
+scalar_rgb, and its images are measured against the same reference. Without it the script prints
+the figures of shared/PEERS.md, labelled as such.
+
+``--omp-wait passive`` (the default) sets OMP_WAIT_POLICY=PASSIVE before numba starts its
+OpenMP threads, so that they sleep, instead of spinning, while Embree's threads run; ``default``
+leaves libgomp's spinning.
+
+    python bench/path_cornell.py                                   # both scenes, photometria only
+    python bench/path_cornell.py --mitsuba-python /tmp/mitsuba-peer/bin/python
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+PEERS = {"llvm_ad_rgb": 3.4e6, "scalar_rgb": 1.1e6}   # shared/PEERS.md, Msamples/s on the 2-core machine
+
+
+def parse():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", choices=("measured", "mitsuba", "both"), default="both")
+    ap.add_argument("--spp", type=int, nargs="+", default=[64, 256])
+    ap.add_argument("--ref-spp", type=int, default=4096)
+    ap.add_argument("--max-depth", type=int, default=7, help="photometria's (Mitsuba's max_depth 8 = 7 here)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--omp-wait", choices=("passive", "default"), default="passive")
+    ap.add_argument("--mitsuba-python", default=None, help="a Python with mitsuba installed")
+    ap.add_argument("--mitsuba-variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
+    ap.add_argument("--json", default=None, help="also write the results here")
+    return ap.parse_args()
+
+
+# ----------------------------------------------------------------------------------------------
+# Scenes
+
+
+def mitsuba_description(python):
+    """mi.cornell_box() as plain data: from the peer if there is one, else the copy beside this file."""
+    cached = HERE / "mitsuba_cornell_box.json"
+    if python:
+        out = subprocess.run([python, str(HERE / "peer_mitsuba.py"), "--scene"], check=True,
+                             capture_output=True, text=True).stdout
+        desc = json.loads(out)
+        cached.write_text(json.dumps(desc, indent=1) + "\n")
+        return desc
+    return json.loads(cached.read_text())
+
+
+def mitsuba_scene(desc, pm, np):
+    """photometria's Scene of Mitsuba's Cornell box: rectangles [-1, 1]² (normal +z) and cubes
+    [-1, 1]³ through their to_world matrices, one-sided emitter, diffuse materials."""
+    rect = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], dtype=np.float64)
+    rect_faces = np.array([[0, 1, 2], [0, 2, 3]])
+    cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    cube_faces = np.array([f for a, b, c, d in quads for f in ((a, b, c), (a, c, d))])
+    objects = []
+    for s in desc["shapes"]:
+        M = np.array(s["to_world"])
+        V, F = (rect, rect_faces) if s["type"] == "rectangle" else (cube, cube_faces)
+        P = V @ M[:3, :3].T + M[:3, 3]
+        if s["type"] == "rectangle":
+            # Wind the triangles so that their normal is Mitsuba's, the transformed +z.
+            n = np.linalg.inv(M[:3, :3]).T @ np.array([0.0, 0.0, 1.0])
+            g = np.cross(P[1] - P[0], P[2] - P[0])
+            if g @ n < 0:
+                F = F[:, ::-1]
+        mat = pm.Material(kd=tuple(s["reflectance"]), emission=tuple(s["radiance"]) if "radiance" in s else None,
+                          name=s["name"])
+        objects.append(pm.Object(vertices=P, faces=F, normals="face", material=mat, name=s["name"]))
+    c = desc["camera"]
+    camera = pm.Camera(position=tuple(c["position"]), look_at=tuple(c["look_at"]), up=tuple(c["up"]), fov=c["fov"])
+    return pm.Scene(camera=camera, objects=tuple(objects),
+                    render=pm.RenderSettings(width=c["width"], height=c["height"], renderer="path"))
+
+
+# ----------------------------------------------------------------------------------------------
+# Measuring
+
+
+def rmse(a, b, np):
+    return float(np.sqrt(np.mean((np.asarray(a, np.float64) - np.asarray(b, np.float64)) ** 2)))
+
+
+def reference(name, scene, args, render, np):
+    path = HERE / f"path_cornell_ref_{name}_{args.ref_spp}spp_d{args.max_depth}.npy"
+    if path.exists():
+        return np.load(path)
+    print(f"[{name}] rendering the reference, {args.ref_spp} spp (cached in {path.name}) ...", flush=True)
+    t0 = time.perf_counter()
+    img = render(scene, spp=args.ref_spp, max_depth=args.max_depth, seed=987654321, threads=args.threads)
+    print(f"[{name}] reference: {time.perf_counter() - t0:.1f} s", flush=True)
+    np.save(path, img.rgb)
+    return img.rgb
+
+
+def bench_photometria(name, scene, ref, args, render, np):
+    from photometria.compile import compile_scene
+    from photometria.trace.path import render_path
+    from photometria.trace.rays import RayScene
+    import numba
+    rows = []
+    numba.set_num_threads(args.threads)
+    render(scene, spp=1, max_depth=args.max_depth, threads=args.threads)      # compile
+    for spp in args.spp:
+        st = scene.render.with_overrides(spp=spp, max_depth=args.max_depth, seed=0, threads=args.threads)
+        cs = compile_scene(scene, st)
+        rs = RayScene(cs.positions, cs.faces)
+        times, stats = [], {}
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            rgb, _aovs = render_path(cs, rs, args.threads, stats=stats)
+            times.append(time.perf_counter() - t0)
+        sec = sorted(times)[len(times) // 2]
+        e = rmse(rgb, ref, np)
+        rows.append({"renderer": "photometria", "scene": name, "spp": spp, "seconds": sec,
+                     "samples_per_second": st.width * st.height * spp / sec,
+                     "rays_per_sample": stats["rays"] / stats["paths"], "rmse": e,
+                     "rel_rmse": e / float(np.mean(ref)), "efficiency": 1.0 / (e * e * sec)})
+    return rows
+
+
+def bench_mitsuba(ref, args, np):
+    rows = []
+    env = dict(os.environ)
+    if "DRJIT_LIBLLVM_PATH" not in env:
+        for cand in ("/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1", "/usr/lib/llvm-19/lib/libLLVM.so.1"):
+            if Path(cand).exists():
+                env["DRJIT_LIBLLVM_PATH"] = cand
+                break
+    for variant in args.mitsuba_variants:
+        for spp in args.spp:
+            with tempfile.TemporaryDirectory() as tmp:
+                out = Path(tmp) / "img.npy"
+                cmd = [args.mitsuba_python, str(HERE / "peer_mitsuba.py"), "--variant", variant, "--spp", str(spp),
+                       "--max-depth", str(args.max_depth + 1), "--repeat", str(args.repeat), "--out", str(out)]
+                res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+                if res.returncode != 0:
+                    print(f"[mitsuba {variant}] failed: {res.stderr.strip().splitlines()[-1:]}", flush=True)
+                    break
+                r = json.loads(res.stdout.strip().splitlines()[-1])
+                img = np.load(out)
+            sec = float(np.median(r["seconds"]))
+            e = rmse(img, ref, np)
+            rows.append({"renderer": f"mitsuba {variant}", "scene": "mitsuba", "spp": spp, "seconds": sec,
+                         "samples_per_second": r["samples_per_second"], "rays_per_sample": None, "rmse": e,
+                         "rel_rmse": e / float(np.mean(ref)), "efficiency": 1.0 / (e * e * sec)})
+    return rows
+
+
+def show(rows):
+    print(f"{'renderer':24s} {'scene':9s} {'spp':>5s} {'s':>7s} {'Msamples/s':>10s} {'rays/smp':>8s} "
+          f"{'RMSE':>8s} {'rel RMSE':>8s} {'1/(RMSE²·s)':>11s}")
+    for r in rows:
+        rps = f"{r['rays_per_sample']:.2f}" if r.get("rays_per_sample") else "-"
+        print(f"{r['renderer']:24s} {r['scene']:9s} {r['spp']:5d} {r['seconds']:7.2f} "
+              f"{r['samples_per_second'] / 1e6:10.2f} {rps:>8s} {r['rmse']:8.4f} {r['rel_rmse']:8.4f} "
+              f"{r['efficiency']:11.1f}")
+
+
+def main():
+    args = parse()
+    if args.omp_wait == "passive":
+        os.environ["OMP_WAIT_POLICY"] = "PASSIVE"     # read when numba first starts its threads
+    sys.path.insert(0, str(ROOT / "src"))
+    import numpy as np
+    import photometria as pm
+    from photometria.rendering import render
+
+    rows = []
+    scenes = ("measured", "mitsuba") if args.scene == "both" else (args.scene,)
+    for name in scenes:
+        if name == "measured":
+            scene = pm.load_scene(ROOT / "examples" / "cornell.toml")
+        else:
+            scene = mitsuba_scene(mitsuba_description(args.mitsuba_python), pm, np)
+        ref = reference(name, scene, args, render, np)
+        rows += bench_photometria(name, scene, ref, args, render, np)
+        if name == "mitsuba" and args.mitsuba_python:
+            rows += bench_mitsuba(ref, args, np)
+    print(f"\n256×256, photometria max_depth {args.max_depth} (= Mitsuba max_depth {args.max_depth + 1}), "
+          f"{args.threads} threads, OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'unset')}, "
+          f"median of {args.repeat}; RMSE against {args.ref_spp} spp of photometria")
+    show(rows)
+    if not args.mitsuba_python:
+        print("\nMitsuba 3.9.1 not run here; shared/PEERS.md's figures for mi.cornell_box() on the 2-core "
+              "machine (not measured in this run):")
+        for v, s in PEERS.items():
+            print(f"  mitsuba {v:12s} {s / 1e6:.1f} Msamples/s (PEERS.md)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
