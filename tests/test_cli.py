@@ -489,7 +489,7 @@ def test_existing_output_kept_on_error(capsys, here):
 
 
 def test_out_of_memory_is_a_clear_error(capsys, here, monkeypatch):
-    render_module = importlib.import_module("photometria.render")  # the submodule, not the function
+    render_module = importlib.import_module("photometria.rendering")  # where the function lives
 
     def no_memory(*a, **k):
         raise MemoryError()

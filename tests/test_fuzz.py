@@ -578,8 +578,6 @@ def test_inconsistent_winding_is_tolerated(capsys, tmp_path):
     np.testing.assert_allclose(images[0], images[1], atol=1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason="known bug outside the loaders: colour·intensity·kd within the 1e15 "
-                   "limits overflows float32 radiance; image.save raises RuntimeError (exit 1)")
 def test_radiance_products_within_the_limits_stay_finite(capsys, tmp_path):
     scene = tmp_path / "big.toml"
     scene.write_text('''

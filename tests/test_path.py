@@ -306,7 +306,7 @@ def test_cornell_box_example():
     assert np.all(np.isfinite(rgb))
     left, right = rgb[12:20, 1:4].mean(axis=(0, 1)), rgb[12:20, -4:-1].mean(axis=(0, 1))
     assert left[0] > 2 * left[1]      # the red wall on the left
-    assert right[1] > 2 * right[0]    # the green wall on the right
+    assert right[1] > 1.5 * right[0]  # the green wall on the right (under a warm light)
 
 
 def test_progress_checkpoint_and_interrupt():

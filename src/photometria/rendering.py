@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import numba
+import numpy as np
 
 from .compile import compile_scene
 from .errors import PhotometriaError
@@ -36,7 +37,10 @@ def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
     numba.set_num_threads(threads)
     cs = compile_scene(scene, settings)
     from .trace.rays import RayScene
-    ray_scene = RayScene(cs.positions, cs.faces) if cs.n_triangles else None
+    # Embree is needed for every path-traced ray, but by the raster renderer only for shadows.
+    needs_rays = settings.renderer == "path" or (
+        settings.shadows and (cs.lights.shape[0] > 0 or cs.n_area_lights > 0))
+    ray_scene = RayScene(cs.positions, cs.faces) if cs.n_triangles and needs_rays else None
     if settings.renderer == "raster":
         from .raster.renderer import render_raster
         rgb, aovs = render_raster(cs, ray_scene, threads, progress)
@@ -48,4 +52,13 @@ def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
                 Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap), spp_))
         rgb, aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
-    return Image(rgb, aovs, exposure=settings.exposure, tonemap=settings.tonemap)
+    return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in aovs.items()},
+                 exposure=settings.exposure, tonemap=settings.tonemap)
+
+
+def _saturate(a: np.ndarray) -> np.ndarray:
+    """Radiance beyond float32's range (inputs near the 1e15 limits multiplied together) saturates
+    at the largest float32 instead of becoming infinite (SPEC §9: no infinity in an output)."""
+    if np.isinf(a).any():
+        a = np.minimum(a, np.finfo(np.float32).max)
+    return a

@@ -30,7 +30,10 @@ image does not depend on the thread count nor on how the work is cut into passes
 from __future__ import annotations
 
 import math
+import queue
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 from numba import njit
@@ -38,15 +41,16 @@ from numba import njit
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.lights import light_arrival
 from ..shading.models import brdf_normalized_terms, specular_normalization
-from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KS, M_MODEL, M_P
-from .rng import (D_DIR_U1, D_DIR_U2, D_LIGHT_PICK, D_LIGHT_U1, D_LIGHT_U2, D_LOBE, D_PIXEL_X,
-                  D_PIXEL_Y, D_ROULETTE, path_key, uniform)
-from .sampling import lobe_probability, mixture_pdf, power_heuristic, sample_mixture
+from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from .rng import D_DIR, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
+from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
+                       sample_mixture, to_world)
 
 FAR = 1e30             # tfar of rays that may go to infinity (float32-safe)
 ROULETTE_START = 2     # the first vertex at which Russian roulette may end a path (after its first reflection)
 ROULETTE_MAX = 0.95    # the largest survival probability (bounds the path length)
-TARGET_PATHS = 1 << 18  # paths per batch: big enough to keep Embree and numba busy
+TARGET_PATHS = 1 << 18  # paths per batch (a batch's paths are summed into the image together)
+CHUNK_PATHS = 1 << 14   # the least paths a worker traces at once (Embree's per-call cost is amortized)
 
 # Strategies for the area lights (tests use the last two to check that each alone is unbiased).
 STRATEGY_MIS = 0       # light sampling and BRDF sampling, power heuristic
@@ -76,8 +80,9 @@ def camera_rays(p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, tan_half
         keys[r] = key
         i = q % W
         j = q // W
-        x = 2.0 * (i + uniform(key, 0, D_PIXEL_X)) / W - 1.0
-        y = 1.0 - 2.0 * (j + uniform(key, 0, D_PIXEL_Y)) / H
+        ux, uy = uniform2(key, 0, D_PIXEL)
+        x = 2.0 * (i + ux) / W - 1.0
+        y = 1.0 - 2.0 * (j + uy) / H
         if ortho:
             x *= half_h * aspect
             y *= half_h
@@ -273,8 +278,11 @@ def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
         ps = lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2)
         if ps < 0.0:
             continue  # black (an area light's own surface): reflects nothing
+        lambert = model == MODEL_LAMBERT or ps == 0.0
         sn = specular_normalization(model, pe)
         key = keys[p]
+        u_pick, u_lobe = uniform2(key, k, D_PICK_LOBE)
+        u_rr = uniform(key, k, D_ROULETTE)
         # Next-event estimation, punctual lights: one shadow ray each.
         for i in range(n_lights):
             lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], x0, x1, x2)
@@ -302,10 +310,10 @@ def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
             s_ok[j, i] = True
         # Next-event estimation, area lights: one sample, MIS against BRDF sampling.
         if use_area:
-            lk = _pick_light(light_cdf, uniform(key, k, D_LIGHT_PICK))
+            lk = _pick_light(light_cdf, u_pick)
             rec = area[lk]
-            y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(
-                rec, area_tris, area_tri_cdf, uniform(key, k, D_LIGHT_U1), uniform(key, k, D_LIGHT_U2))
+            u1, u2 = uniform2(key, k, D_LIGHT)
+            y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(rec, area_tris, area_tri_cdf, u1, u2)
             e0 = y0 - x0
             e1 = y1 - x1
             e2 = y2 - x2
@@ -318,11 +326,16 @@ def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
                 ce = emitted_cosine_at(rec, m0, m1, m2, -lx, -ly, -lz)
                 if cos_l > 0.0 and ce > 0.0:
                     pdf_l = light_sel[lk] * pdf_area * dist * dist / ce
-                    wgt = 1.0
-                    if strategy == 0:
-                        wgt = power_heuristic(pdf_l, mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz))
-                    f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
-                                                       n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                    if lambert:
+                        pdf_b = cos_l * INV_PI
+                        f0 = kd0 * INV_PI
+                        f1 = kd1 * INV_PI
+                        f2 = kd2 * INV_PI
+                    else:
+                        pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
+                        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                           n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                    wgt = power_heuristic(pdf_l, pdf_b) if strategy == 0 else 1.0
                     sc = wgt * cos_l / pdf_l
                     c0 = b0 * f0 * rec[A_RADIANCE] * sc
                     c1 = b1 * f1 * rec[A_RADIANCE + 1] * sc
@@ -349,25 +362,36 @@ def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
                         s_val[j, q, 2] = c2
                         s_ok[j, q] = True
         # BRDF sampling: the continuation of the path.
-        lx, ly, lz, pdf, ok = sample_mixture(model, ps, pe, n0, n1, n2, w0, w1, w2, uniform(key, k, D_LOBE),
-                                             uniform(key, k, D_DIR_U1), uniform(key, k, D_DIR_U2))
-        if not ok:
-            continue
-        cos_l = n0 * lx + n1 * ly + n2 * lz
-        if cos_l <= 0.0:
-            continue
-        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
-                                           n0, n1, n2, lx, ly, lz, w0, w1, w2)
-        sc = cos_l / pdf
-        b0 *= f0 * sc
-        b1 *= f1 * sc
-        b2 *= f2 * sc
+        u1, u2 = uniform2(key, k, D_DIR)
+        if lambert:
+            # Cosine-weighted: pdf = cos θ/π, so f·cos θ/pdf = kd exactly.
+            x, y, z = cosine_hemisphere(u1, u2)
+            lx, ly, lz = to_world(n0, n1, n2, x, y, z)
+            pdf = z * INV_PI
+            if not (z > 0.0):
+                continue
+            b0 *= kd0
+            b1 *= kd1
+            b2 *= kd2
+        else:
+            lx, ly, lz, pdf, ok = sample_mixture(model, ps, pe, n0, n1, n2, w0, w1, w2, u_lobe, u1, u2)
+            if not ok:
+                continue
+            cos_l = n0 * lx + n1 * ly + n2 * lz
+            if cos_l <= 0.0:
+                continue
+            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                               n0, n1, n2, lx, ly, lz, w0, w1, w2)
+            sc = cos_l / pdf
+            b0 *= f0 * sc
+            b1 *= f1 * sc
+            b2 *= f2 * sc
         bmax = max(b0, max(b1, b2))
         if not (bmax > 0.0) or not math.isfinite(bmax):
             continue
         if k >= rr_start:
             q_surv = min(ROULETTE_MAX, bmax)
-            if uniform(key, k, D_ROULETTE) >= q_surv:
+            if u_rr >= q_surv:
                 continue
             b0 /= q_surv
             b1 /= q_surv
@@ -504,10 +528,12 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     ``variance`` (per channel, the variance of the pixel's mean, nits²; its square root is the
     standard error). There is no ambient/diffuse/specular split nor ``illuminance`` here.
 
+    ``threads`` worker threads each trace whole chunks of paths (numba kernels that release the
+    GIL, and Embree, which does too); the image does not depend on their number.
     ``progress(stage, fraction)`` is called after every batch. ``checkpoint = (seconds, callback)``
     calls ``callback(rgb, aovs, spp_done)`` with the image so far at most every ``seconds``.
-    A KeyboardInterrupt (Ctrl-C) stops the render and returns the mean of the samples finished so
-    far (every pixel has the same count); before the first pass completes it propagates.
+    A KeyboardInterrupt (Ctrl-C) stops the render and returns the mean of the samples of the
+    batches finished so far (it propagates if none has); ``stats["spp"]`` tells how many.
     ``strategy`` "mis" | "light" | "brdf" picks how area lights are sampled (tests); ``stats`` (a
     dict) receives ``spp``, ``interrupted``, ``paths``, ``rays`` and ``seconds``.
     """
@@ -522,7 +548,6 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     n_punct = lights.shape[0]
     has_area = al.cdf.shape[0] > 0 and strat != STRATEGY_BRDF
     S = n_punct + (1 if has_area else 0)
-    S_alloc = max(S, 1)
     eps = 1e-5 * cs.extent
     seed = np.uint64(st.seed)
     ambient = np.asarray(cs.ambient, dtype=np.float64)
@@ -530,20 +555,14 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     eye, fwd, right, up = (np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up))
 
     if cs.n_triangles:
-        P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
-        tri_material, tri_light, materials = cs.tri_material, cs.tri_light, cs.materials
+        geometry = (cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material, cs.tri_light,
+                    cs.materials if cs.materials.shape[0] else np.zeros((1, 15)))
     else:
-        P = np.zeros((1, 3))
-        N = np.zeros((1, 3))
-        F = np.zeros((1, 3), dtype=np.int32)
-        NG = np.zeros((1, 3))
-        tri_material = np.zeros(1, dtype=np.int32)
-        tri_light = np.full(1, -1, dtype=np.int32)
-        materials = np.zeros((1, 15))
-    if materials.shape[0] == 0:
-        materials = np.zeros((1, 15))
+        geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
+                    np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
+    scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background, eps)
 
-    # Batches: whole pixel rows of the image × several samples, or pixel chunks of one sample.
+    # Batches: whole images × several samples, or pixel chunks of one sample for huge images.
     if npix_total >= TARGET_PATHS:
         npix = TARGET_PATHS
         per_batch = 1
@@ -552,100 +571,73 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
         # At least 8 batches, so progress, checkpoints and Ctrl-C have something to act on.
         per_batch = max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
     n_max = npix * per_batch
+    threads = max(1, int(threads))
+    chunk = max(CHUNK_PATHS, -(-n_max // (4 * threads)))
 
-    keys = np.empty(n_max, dtype=np.uint64)
-    pixels = np.empty(n_max, dtype=np.int64)
-    org = np.empty((n_max, 3), dtype=np.float32)
-    dirs = np.empty((n_max, 3), dtype=np.float32)
-    beta = np.empty((n_max, 3))
-    radiance = np.empty((n_max, 3))
-    pdf_prev = np.empty(n_max)
-    aov_depth = np.empty(n_max)
-    aov_normal = np.empty((n_max, 3))
-    aov_albedo = np.empty((n_max, 3))
-    next_org = np.empty((n_max, 3), dtype=np.float32)
-    next_dir = np.empty((n_max, 3), dtype=np.float32)
-    cont = np.empty(n_max, dtype=np.bool_)
-    s_org = np.empty((n_max, S_alloc, 3), dtype=np.float32)
-    s_dir = np.empty((n_max, S_alloc, 3), dtype=np.float32)
-    s_tfar = np.empty((n_max, S_alloc), dtype=np.float32)
-    s_val = np.empty((n_max, S_alloc, 3))
-    s_ok = np.zeros((n_max, S_alloc), dtype=np.bool_)
-    far = np.full(n_max, FAR, dtype=np.float32)
-    sh_org = np.empty((n_max * S_alloc, 3), dtype=np.float32)     # the shadow rays, packed
-    sh_dir = np.empty((n_max * S_alloc, 3), dtype=np.float32)
-    sh_tfar = np.empty(n_max * S_alloc, dtype=np.float32)
-    sh_at = np.zeros(n_max * S_alloc, dtype=np.int64)
-    idx_buf = (np.empty(n_max, dtype=np.int64), np.empty(n_max, dtype=np.int64))
-    ray_org = (org, np.empty((n_max, 3), dtype=np.float32))       # rays of the live paths
-    ray_dir = (dirs, np.empty((n_max, 3), dtype=np.float32))
-
+    batch = _Batch(n_max)
+    spaces = queue.SimpleQueue()
+    for _ in range(threads):
+        spaces.put(_Workspace(min(chunk, n_max), S))
     sums = (np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)), np.zeros((npix_total, 3)),
             np.zeros(npix_total), np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)),
             np.zeros((npix_total, 3)))
+    stop = threading.Event()
+    counters = [0]  # rays, summed over the chunks (each adds its own at the end)
+    lock = threading.Lock()
+
+    def trace_chunk(p0, m, pix0, np_chunk, s0):
+        """Trace the batch's paths p0 … p0 + m − 1 to their ends (one worker, one workspace)."""
+        ws = spaces.get()
+        try:
+            rays = _trace(ws, batch, p0, m, pix0, np_chunk, s0, W, H, seed, cam, eye, fwd, right, up, st.max_depth,
+                          strat, S, scene_args, ray_scene, stop)
+            with lock:
+                counters[0] += rays
+        finally:
+            spaces.put(ws)
+
+    def sum_pixels(q0, q1, pix0, np_chunk, ns):
+        accumulate(q0, q1, ns, np_chunk, pix0, batch.radiance, batch.depth, batch.normal, batch.albedo, *sums)
+
+    pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
+
+    def run_all(tasks):
+        """Run (function, args) tasks on the workers (in order on this thread when there is one)."""
+        if pool is None:
+            for f, a in tasks:
+                f(*a)
+            return
+        futures = [pool.submit(f, *a) for f, a in tasks]
+        try:
+            for fu in futures:
+                fu.result()
+        except BaseException:
+            stop.set()               # the workers leave their chunks at the next bounce
+            for fu in futures:
+                fu.cancel()
+            wait(futures)
+            raise
+
     tick = progress or (lambda stage, fraction=None: None)
     every, callback = checkpoint if checkpoint is not None else (None, None)
     t_start = time.monotonic()
     t_check = t_start
     interrupted = False
-    n_rays = 0
     n_paths = 0
-
-    def run_batch(pix0, np_chunk, s0, ns):
-        nonlocal n_rays
-        n = np_chunk * ns
-        camera_rays(n, pix0, np_chunk, s0, W, H, seed, eye, fwd, right, up, cam.tan_half_fov,
-                    cam.orthographic, cam.half_height, keys, pixels, org, dirs)
-        beta[:n] = 1.0
-        radiance[:n] = 0.0
-        pdf_prev[:n] = 0.0
-        aov_depth[:n] = np.inf
-        aov_normal[:n] = 0.0
-        aov_albedo[:n] = 0.0
-        flip = 0
-        idx_buf[0][:n] = np.arange(n, dtype=np.int64)
-        idx = idx_buf[0][:n]
-        o, d = org[:n], dirs[:n]
-        k = 1
-        while idx.shape[0]:
-            m = idx.shape[0]
-            if ray_scene is not None:
-                prim = ray_scene.closest(o, d, far[:m], threads)
-            else:
-                prim = np.full(m, -1, dtype=np.int32)
-            n_rays += m
-            shade_hits(k, st.max_depth, strat, ROULETTE_START, idx, o, d, prim, P, N, F, NG, tri_material,
-                       tri_light, materials, lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel,
-                       ambient, background, eps, keys, beta, radiance, pdf_prev, aov_depth, aov_normal,
-                       aov_albedo, next_org[:m], next_dir[:m], cont[:m], s_org[:m], s_dir[:m], s_tfar[:m],
-                       s_val[:m], s_ok[:m])
-            if S:
-                ns = gather_shadow_rays(s_ok[:m], s_org[:m], s_dir[:m], s_tfar[:m], sh_org, sh_dir, sh_tfar, sh_at)
-                if ns:
-                    if ray_scene is not None:
-                        blocked = ray_scene.occluded(sh_org[:ns], sh_dir[:ns], sh_tfar[:ns], threads)
-                    else:
-                        blocked = np.zeros(ns, dtype=np.bool_)
-                    n_rays += ns
-                    add_unoccluded(idx, s_ok[:m], s_val[:m], sh_at, blocked, radiance)
-            # The paths that go on, with their next rays (ping-pong between two sets of buffers).
-            m2 = compact_paths(cont[:m], idx, next_org[:m], next_dir[:m], idx_buf[1 - flip], ray_org[1 - flip],
-                               ray_dir[1 - flip])
-            flip = 1 - flip
-            idx = idx_buf[flip][:m2]
-            o = ray_org[flip][:m2]
-            d = ray_dir[flip][:m2]
-            k += 1
-        accumulate(n, pix0, np_chunk, radiance, aov_depth, aov_normal, aov_albedo, *sums)
-
     try:
         s0 = 0
         while s0 < spp:
             ns = min(per_batch, spp - s0)
             for pix0 in range(0, npix_total, npix):
                 np_chunk = min(npix, npix_total - pix0)
-                run_batch(pix0, np_chunk, s0, ns)
-                n_paths += np_chunk * ns
+                n = np_chunk * ns
+                run_all([(trace_chunk, (p0, min(chunk, n - p0), pix0, np_chunk, s0)) for p0 in range(0, n, chunk)])
+                if stop.is_set():
+                    raise KeyboardInterrupt
+                step = -(-np_chunk // threads)
+                run_all([(sum_pixels, (q0, min(q0 + step, np_chunk), pix0, np_chunk, ns))
+                         for q0 in range(0, np_chunk, step)])
+                n_paths += n
                 tick("path tracing", (s0 * npix_total + (pix0 + np_chunk) * ns) / (spp * npix_total))
             s0 += ns
             if callback is not None and s0 < spp and time.monotonic() - t_check >= every:
@@ -656,7 +648,93 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
         if not sums[0].any():
             raise
         interrupted = True
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     if stats is not None:
-        stats.update(spp=int(sums[0].min()), interrupted=interrupted, paths=n_paths, rays=n_rays,
+        stats.update(spp=int(sums[0].min()), interrupted=interrupted, paths=n_paths, rays=counters[0],
                      seconds=time.monotonic() - t_start)
     return _image(sums, H, W)
+
+
+class _Batch:
+    """Per-path state of a batch, indexed by the path's number in the batch."""
+
+    def __init__(self, n):
+        self.keys = np.empty(n, dtype=np.uint64)
+        self.beta = np.empty((n, 3))
+        self.radiance = np.empty((n, 3))
+        self.pdf_prev = np.empty(n)
+        self.depth = np.empty(n)
+        self.normal = np.empty((n, 3))
+        self.albedo = np.empty((n, 3))
+
+
+class _Workspace:
+    """A worker's scratch buffers for up to m live paths with S shadow-ray slots each."""
+
+    def __init__(self, m, S):
+        Sa = max(S, 1)
+        self.org = (np.empty((m, 3), dtype=np.float32), np.empty((m, 3), dtype=np.float32))
+        self.dirs = (np.empty((m, 3), dtype=np.float32), np.empty((m, 3), dtype=np.float32))
+        self.idx = (np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))
+        self.far = np.full(m, FAR, dtype=np.float32)
+        self.next_org = np.empty((m, 3), dtype=np.float32)
+        self.next_dir = np.empty((m, 3), dtype=np.float32)
+        self.cont = np.empty(m, dtype=np.bool_)
+        self.s_org = np.empty((m, Sa, 3), dtype=np.float32)
+        self.s_dir = np.empty((m, Sa, 3), dtype=np.float32)
+        self.s_tfar = np.empty((m, Sa), dtype=np.float32)
+        self.s_val = np.empty((m, Sa, 3))
+        self.s_ok = np.zeros((m, Sa), dtype=np.bool_)
+        self.sh_org = np.empty((m * Sa, 3), dtype=np.float32)     # the shadow rays, packed
+        self.sh_dir = np.empty((m * Sa, 3), dtype=np.float32)
+        self.sh_tfar = np.empty(m * Sa, dtype=np.float32)
+        self.sh_at = np.zeros(m * Sa, dtype=np.int64)
+        self.no_blocker = np.zeros(m * Sa, dtype=np.bool_)
+
+
+def _trace(ws, batch, p0, m, pix0, npix, s0, W, H, seed, cam, eye, fwd, right, up, max_depth, strat, S,
+           scene_args, ray_scene, stop):
+    """The wavefront loop for one chunk of paths: per bounce one Embree closest-hit query, one
+    shading kernel, one Embree occlusion query for the shadow rays. Returns the rays traced."""
+    sl = slice(p0, p0 + m)
+    keys, beta, radiance, pdf_prev = batch.keys[sl], batch.beta[sl], batch.radiance[sl], batch.pdf_prev[sl]
+    depth, normal, albedo = batch.depth[sl], batch.normal[sl], batch.albedo[sl]
+    camera_rays(p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, cam.tan_half_fov, cam.orthographic,
+                cam.half_height, keys, ws.org[0], ws.dirs[0])
+    beta[:] = 1.0
+    radiance[:] = 0.0
+    pdf_prev[:] = 0.0
+    depth[:] = np.inf
+    normal[:] = 0.0
+    albedo[:] = 0.0
+    flip = 0
+    ws.idx[0][:m] = np.arange(m)
+    live = m
+    rays = 0
+    k = 1
+    while live and not stop.is_set():
+        idx, o, d = ws.idx[flip][:live], ws.org[flip][:live], ws.dirs[flip][:live]
+        if ray_scene is not None:
+            prim = ray_scene.closest(o, d, ws.far[:live], 1)
+        else:
+            prim = np.full(live, -1, dtype=np.int32)
+        rays += live
+        s_ok = ws.s_ok[:live, :S] if S else ws.s_ok[:live]
+        shade_hits(k, max_depth, strat, ROULETTE_START, idx, o, d, prim, *scene_args, keys, beta, radiance,
+                   pdf_prev, depth, normal, albedo, ws.next_org[:live], ws.next_dir[:live], ws.cont[:live],
+                   ws.s_org[:live], ws.s_dir[:live], ws.s_tfar[:live], ws.s_val[:live], s_ok)
+        blocked = ws.no_blocker
+        if S:
+            ns = gather_shadow_rays(s_ok, ws.s_org[:live], ws.s_dir[:live], ws.s_tfar[:live], ws.sh_org, ws.sh_dir,
+                                    ws.sh_tfar, ws.sh_at)
+            if ns and ray_scene is not None:
+                blocked = ray_scene.occluded(ws.sh_org[:ns], ws.sh_dir[:ns], ws.sh_tfar[:ns], 1)
+            rays += ns
+        live = finish_bounce(idx, s_ok, ws.s_val[:live], ws.sh_at, blocked, radiance, ws.cont[:live],
+                             ws.next_org[:live], ws.next_dir[:live], ws.idx[1 - flip], ws.org[1 - flip],
+                             ws.dirs[1 - flip])
+        flip = 1 - flip
+        k += 1
+    return rays

@@ -23,17 +23,18 @@ _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _INV_2_53 = 1.0 / 9007199254740992.0     # 2^-53
 
-# Dimensions used per path vertex (bounce k ≥ 1); bounce 0 is the camera ray.
-DIMS_PER_BOUNCE = 16
-D_PIXEL_X = 0
-D_PIXEL_Y = 1
-D_LIGHT_PICK = 0
-D_LIGHT_U1 = 1
-D_LIGHT_U2 = 2
-D_LOBE = 3
-D_DIR_U1 = 4
-D_DIR_U2 = 5
-D_ROULETTE = 6
+# Dimensions per path vertex (bounce k ≥ 1; bounce 0 is the camera ray). A pair dimension gives
+# two numbers (``uniform2``).
+DIMS_PER_BOUNCE = 8
+D_PIXEL = 0         # bounce 0: the position in the pixel (pair)
+D_PICK_LOBE = 0     # which area light, which BRDF lobe (pair)
+D_LIGHT = 1         # the point on the light (pair)
+D_DIR = 2           # the BRDF-sampled direction (pair)
+D_ROULETTE = 3      # Russian roulette
+
+_M32 = np.uint64(0xFFFFFFFF)
+_S32 = np.uint64(32)
+_INV_2_32 = 1.0 / 4294967296.0
 
 
 @njit(cache=True, inline="always")
@@ -57,3 +58,11 @@ def uniform(key, bounce, dim):
     """A uniform number in [0, 1) for dimension ``dim`` of bounce ``bounce`` of the path ``key``."""
     c = np.uint64(bounce * DIMS_PER_BOUNCE + dim + 1)
     return float(mix64(key + c * _GOLDEN) >> _S11) * _INV_2_53
+
+
+@njit(cache=True, inline="always")
+def uniform2(key, bounce, dim):
+    """Two uniform numbers in [0, 1) (32 bits each, from one hash) for pair dimension ``dim``."""
+    c = np.uint64(bounce * DIMS_PER_BOUNCE + dim + 1)
+    h = mix64(key + c * _GOLDEN)
+    return float(h >> _S32) * _INV_2_32, float(h & _M32) * _INV_2_32
