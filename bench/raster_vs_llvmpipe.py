@@ -141,7 +141,7 @@ def timed_render(scene, probe):
     probe.marks = []
     gc.collect()
     probe.mark("start")
-    img = render(scene, progress=probe.mark)
+    img = render(scene, progress=probe.mark, aovs=("depth",))  # the image and its coverage, as the peer draws
     probe.mark("end")
     order = [name for name, _ in probe.marks]
     t = {name: ts for name, ts in probe.marks}

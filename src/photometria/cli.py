@@ -224,7 +224,7 @@ def cmd_render(args) -> int:
                         enabled=not args.quiet)
     t0 = time.monotonic()
     try:
-        image = render(scene, progress=progress)
+        image = render(scene, progress=progress, aovs=list(args.aov))
     except PhotometriaError as e:
         # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
         key = (e.key or "").removeprefix("render.")

@@ -22,8 +22,12 @@ def thread_count(requested) -> int:
     return max(1, min(int(n), available))
 
 
-def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
+def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides) -> Image:
     """Render ``scene``; keyword arguments override its ``[render]`` keys (SPEC §8).
+
+    ``aovs``: "all" (default) fills ``Image.aovs`` with every AOV the renderer has; a list of names
+    computes only those (the command line asks for what ``--aov`` names; skipping them saves the
+    memory traffic of a dozen full-size float32 channels).
 
     ``progress(stage, fraction)`` reports how far the render is. ``checkpoint = (seconds,
     callback)`` (path tracer only) calls ``callback(image, spp_done)`` with the :class:`Image` of
@@ -43,7 +47,7 @@ def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
     ray_scene = RayScene(cs.positions, cs.faces) if cs.n_triangles and needs_rays else None
     if settings.renderer == "raster":
         from .raster.renderer import render_raster
-        rgb, aovs = render_raster(cs, ray_scene, threads, progress)
+        rgb, out_aovs = render_raster(cs, ray_scene, threads, progress, want_aovs=aovs != () and aovs != [])
     else:
         from .trace.path import render_path
         wrapped = None
@@ -51,8 +55,11 @@ def render(scene: Scene, progress=None, checkpoint=None, **overrides) -> Image:
             seconds, callback = checkpoint
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
                 Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap), spp_))
-        rgb, aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
-    return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in aovs.items()},
+        rgb, out_aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+    if aovs != "all":
+        wanted = set(aovs)
+        out_aovs = {k: v for k, v in out_aovs.items() if k in wanted}
+    return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in out_aovs.items()},
                  exposure=settings.exposure, tonemap=settings.tonemap)
 
 

@@ -85,18 +85,23 @@ def build_object(obj: Object, scene, normals_override: Optional[str] = None) -> 
     """
     mode = obj.normals if normals_override is None else one_of(normals_override, NORMALS, "normals", key="normals")
     M = object_matrix(obj.translate, obj.rotate, obj.scale)
+    identity = bool(np.array_equal(M, np.eye(4)))  # skip two passes over big in-code meshes
     mirror = flips_winding(M)
     chosen = scene.material_of(obj)
     out = []
     for V, F, N, file_material, name in _object_parts(obj, scene):
-        P = transform_points(M, V)
+        P = np.asarray(V, dtype=np.float64) if identity else transform_points(M, V)
         F = np.asarray(F, dtype=np.int64)
         if mirror:
             F = flip_faces(F)
         if mode == "face":
             P, F, Nw = split_faces(P, F)
         elif N is not None:
-            Nw = _fill_normals(transform_normals(M, N), P, F, obj.normal_weighting)
+            if identity:
+                length = np.sqrt(np.einsum("ij,ij->i", N, N))[:, None]
+                Nw = N / np.where(length > 0, length, 1.0)  # a file's normals need not be unit
+            else:
+                Nw = transform_normals(M, N)
         elif mode == "vertex":
             Nw = vertex_normals(P, F, obj.normal_weighting)
         else:

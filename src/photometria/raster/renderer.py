@@ -15,8 +15,9 @@ from .shade import assign_points, fill_points
 from .shadows import light_visibility
 
 
-def render_raster(cs, ray_scene, threads: int, progress=None):
-    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays)."""
+def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
+    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays; only
+    ``depth`` unless ``want_aovs``)."""
     st = cs.settings
     W, H = st.width, st.height
     cam = cs.camera
@@ -52,13 +53,13 @@ def render_raster(cs, ray_scene, threads: int, progress=None):
     tick("shade")
 
     rgb = np.empty((H, W, 3), dtype=np.float32)
-    chans = np.empty((H, W, N_CHANNELS), dtype=np.float32)
+    chans = np.empty((H, W, N_CHANNELS) if want_aovs else (1, 1, N_CHANNELS), dtype=np.float32)
     depth = np.empty((H, W), dtype=np.float32)
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, cs.tri_shading,
-            cs.tri_material, cs.materials, cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, True)
+            cs.tri_material, cs.materials, cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
     tick("resolve")
-    aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)}
+    aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)} if want_aovs else {}
     aovs["depth"] = depth
     return rgb, aovs
