@@ -7,13 +7,15 @@ together (they are not independent). Every check uses a fixed seed.
 
 * The white furnace: a closed Lambertian cube of albedo a, emitting L_e everywhere, seen from
   inside, has radiance exactly L_e·Σ_{k≤d} a^k at max_depth d and L_e/(1 − a) without limit.
-* A rectangle light over a plane, with Lambert's polygon formula (E = L/2·Σ Θ_i n·Γ_i) for a
-  Lambertian plane and a quadrature of the light's solid angle for a Blinn-Phong one; each of the
-  sampling strategies alone (light sampling, BRDF sampling) and MIS agree with it.
+* Two rectangle lights of different power over a plane (orthographic view from above), with
+  Lambert's polygon formula (E = L/2·Σ Θ_i n·Γ_i) for a Lambertian plane and a quadrature of the
+  lights' solid angle for a Blinn-Phong one; each sampling strategy alone (light sampling, BRDF
+  sampling) and their MIS combination agree with it.
 * max_depth = 1 reproduces the raster renderer's normalized image with point, spot and
   directional lights within Monte Carlo noise.
 * The ambient light is a constant environment; the background lights nothing.
-* Determinism: the same seed gives bit-identical images at 1 and 2 threads.
+* Determinism: the same seed gives bit-identical images at 1, 2 and 3 threads.
+* Progress, checkpoints and Ctrl-C (the image of the finished samples comes back).
 """
 
 from __future__ import annotations
@@ -96,17 +98,23 @@ def test_furnace_converges_to_le_over_one_minus_a(strategy):
 # ----------------------------------------------------------------------------------------------
 # A rectangle light over a plane (orthographic camera looking straight down)
 
-LIGHT_Y, LIGHT_L = 1.0, 10.0
-LIGHT_CORNERS = np.array([[-0.5, LIGHT_Y, -0.5], [0.5, LIGHT_Y, -0.5], [0.5, LIGHT_Y, 0.5], [-0.5, LIGHT_Y, 0.5]])
+# Two rectangle lights facing down (−y): (centre, width along x, depth along z, radiance in nits).
+# Different powers, so that picking a light ∝ its power matters.
+LIGHTS = [((0.0, 1.0, 0.0), 1.0, 1.0, 10.0), ((0.9, 1.0, 0.3), 0.4, 0.3, 40.0)]   # coplanar: neither shades the other
 W_AREA = 12
+
+
+def light_corners(c, w, d):
+    c = np.asarray(c, dtype=np.float64)
+    return np.array([c + [-w / 2, 0, -d / 2], c + [w / 2, 0, -d / 2], c + [w / 2, 0, d / 2], c + [-w / 2, 0, d / 2]])
 
 
 def plane_under_light(material, spp=256, **kw):
     return pm.Scene(
         camera=pm.Camera(position=(0.0, 0.5, 0.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
                          projection="orthographic", height=2.0),
-        lights=(pm.AreaLight(shape="rectangle", center=(0.0, LIGHT_Y, 0.0), u=(1.0, 0.0, 0.0),
-                             v=(0.0, 0.0, 1.0), intensity=LIGHT_L),),
+        lights=tuple(pm.AreaLight(shape="rectangle", center=c, u=(w, 0.0, 0.0), v=(0.0, 0.0, d), intensity=L)
+                     for c, w, d, L in LIGHTS),
         objects=(pm.Object(shape="plane", params={"size": 10.0}, material=material),),
         render=pm.RenderSettings(width=W_AREA, height=W_AREA, renderer="path", spp=spp, max_depth=1, seed=3, **kw))
 
@@ -139,7 +147,7 @@ def test_lambert_plane_under_rectangle_light(strategy):
     kd = 0.8
     rgb, aovs, _ = trace(plane_under_light(pm.Material(kd=kd)), strategy=strategy)
     pts = pixel_points(W_AREA).reshape(-1, 3)
-    E = polygon_illuminance(pts, np.array([0.0, 1.0, 0.0]), LIGHT_CORNERS, LIGHT_L)
+    E = sum(polygon_illuminance(pts, np.array([0.0, 1.0, 0.0]), light_corners(c, w, d), L) for c, w, d, L in LIGHTS)
     expected = (kd / math.pi * E).reshape(W_AREA, W_AREA, -1).mean(axis=2)
     se = np.sqrt(aovs["variance"][..., 0])
     z = (rgb[..., 0] - expected) / np.maximum(se, 1e-12)
@@ -153,25 +161,26 @@ def test_lambert_plane_under_rectangle_light(strategy):
 
 
 def blinn_reference(kd, ks, p, W, grid=120, sub=2):
-    """∫ L·f(l, v)·cos θ·cos θ_l/d² dA over the light (midpoint rule), v = +y, per pixel."""
-    g = (np.arange(grid) + 0.5) / grid - 0.5
-    GX, GZ = np.meshgrid(g, g, indexing="ij")
-    Y = np.stack([GX.ravel(), np.full(GX.size, LIGHT_Y), GZ.ravel()], axis=1)
-    dA = 1.0 / grid ** 2
+    """Σ over the lights of ∫ L·f(l, v)·cos θ·cos θ_l/d² dA (midpoint rule), v = +y, per pixel."""
     pts = pixel_points(W, sub).reshape(-1, 3)
-    out = np.empty(pts.shape[0])
+    out = np.zeros(pts.shape[0])
     v = np.array([0.0, 1.0, 0.0])
     norm = (p + 2) * (p + 4) / (8 * math.pi * (2 ** (-p / 2) + p))
-    for q, x in enumerate(pts):
-        d = Y - x
-        dist2 = np.sum(d * d, axis=1)
-        l = d / np.sqrt(dist2)[:, None]
-        cos_n = l[:, 1]
-        cos_l = l[:, 1]          # the light faces −y
-        h = l + v
-        h /= np.linalg.norm(h, axis=1, keepdims=True)
-        f = kd / math.pi + ks * norm * np.maximum(h[:, 1], 0) ** p
-        out[q] = LIGHT_L * np.sum(f * cos_n * cos_l / dist2) * dA
+    g = (np.arange(grid) + 0.5) / grid - 0.5
+    GX, GZ = np.meshgrid(g, g, indexing="ij")
+    for c, w, d, L in LIGHTS:
+        Y = np.stack([c[0] + w * GX.ravel(), np.full(GX.size, c[1]), c[2] + d * GZ.ravel()], axis=1)
+        dA = w * d / grid ** 2
+        for q, x in enumerate(pts):
+            e = Y - x
+            dist2 = np.sum(e * e, axis=1)
+            l = e / np.sqrt(dist2)[:, None]
+            cos_n = l[:, 1]
+            cos_l = l[:, 1]          # the lights face −y
+            h = l + v
+            h /= np.linalg.norm(h, axis=1, keepdims=True)
+            f = kd / math.pi + ks * norm * np.maximum(h[:, 1], 0) ** p
+            out[q] += L * np.sum(f * cos_n * cos_l / dist2) * dA
     return out.reshape(W, W, -1).mean(axis=2)
 
 
@@ -288,14 +297,17 @@ def test_empty_scene_is_background():
 
 def test_same_seed_same_image_at_any_thread_count():
     scene = pm.load_scene(EXAMPLES / "cornell.toml").with_render(width=24, height=24, spp=8)
-    a = render(scene, threads=1)
-    b = render(scene, threads=2)
-    assert np.array_equal(a.rgb, b.rgb)
-    for k in a.aovs:
-        assert np.array_equal(a.aovs[k], b.aovs[k]), k
+    a, a_aovs, _ = trace(scene, threads=1)
+    for t in (2, 3):
+        b, b_aovs, _ = trace(scene, threads=t)
+        assert np.array_equal(a, b), t
+        for k in a_aovs:
+            assert np.array_equal(a_aovs[k], b_aovs[k]), (t, k)
+    # and through photometria.render
+    assert np.array_equal(render(scene, threads=1).rgb, render(scene, threads=2).rgb)
     c = render(scene, threads=2, seed=7)
-    assert not np.array_equal(a.rgb, c.rgb)
-    assert np.all(np.isfinite(a.rgb)) and a.rgb.max() > 0
+    assert not np.array_equal(a, c.rgb)
+    assert np.all(np.isfinite(a)) and a.max() > 0
 
 
 def test_cornell_box_example():

@@ -4,11 +4,13 @@ Kajiya (1986) writes the radiance leaving x toward v as emission plus the reflec
 
     L(x → v) = L_e(x → v) + ∫ f(l, v) L(x ← l) max(0, n·l) dω_l,
 
-and estimates it by random walks. This one is a *wavefront* path tracer: each pass starts a batch
-of camera rays (one per path), and every bounce is one batched Embree closest-hit query for all
-live paths, one numba kernel that shades every hit (emission, next-event estimation, BRDF
-sampling, Russian roulette), and one batched Embree occlusion query for the shadow rays. No
-Python runs per ray.
+and estimates it by random walks. This one is a *wavefront* path tracer. A batch of paths (up to
+TARGET_PATHS: all pixels × a few samples) is cut into chunks; each worker thread takes a chunk
+and runs its bounces: one batched Embree closest-hit query for the chunk's live paths, one numba
+kernel that shades every hit (emission, next-event estimation, BRDF sampling, Russian roulette),
+one batched Embree occlusion query for the shadow rays, and one kernel that adds the unblocked
+ones and packs the paths that go on. Embree and the kernels (``nogil``) release the GIL, so the
+workers use every core without waiting for each other; no Python runs per ray.
 
 Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
 * emission L_e of an emitter hit by a BRDF-sampled ray, weighted by the power heuristic against
@@ -17,14 +19,21 @@ Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
 * every punctual light (point, spot, directional; delta lights, no MIS) with one shadow ray;
 * one area-light sample: a light chosen ∝ its power (A_POWER), a point uniform by area,
   pdf per sr = pdf_sel·d²/(A·cos θ_l), weighted by the power heuristic against BRDF sampling;
-* a BRDF-sampled continuation (``sampling.sample_brdf``, the lobe mixture's pdf); a ray that
-  escapes sees the ambient light as a constant environment of radiance ca;
-* Russian roulette from the third vertex on, with survival probability min(0.95, max β).
+* a BRDF-sampled continuation (``sampling.sample_mixture``: the normalized BRDF's diffuse and
+  specular lobes, the mixture's pdf); a ray that escapes sees the ambient light as a constant
+  environment of radiance ca (``ka`` is unused);
+* Russian roulette from the second vertex on (after the first reflection), with survival
+  probability min(0.95, max β), β the path's throughput.
 ``max_depth`` d is the most reflections on a path: vertices k ≤ d reflect, so d = 0 shows
 emitters (and the background) only, d = 1 is direct light.
 
+Shading follows SPEC §1 and §4 as Phong shading does: the interpolated, renormalized vertex
+normal (the face normal where ``normals = "face"``), both flipped where the geometric normal
+faces away from the incoming ray; rays leave the surface 1e-5 × the scene's size off it along the
+geometric normal, on the side they go to.
+
 Random numbers come from ``rng``: a hash of (seed, pixel, sample, bounce, dimension), so the
-image does not depend on the thread count nor on how the work is cut into passes.
+image does not depend on the thread count nor on how the work is cut into batches and chunks.
 """
 
 from __future__ import annotations
@@ -51,6 +60,7 @@ ROULETTE_START = 2     # the first vertex at which Russian roulette may end a pa
 ROULETTE_MAX = 0.95    # the largest survival probability (bounds the path length)
 TARGET_PATHS = 1 << 18  # paths per batch (a batch's paths are summed into the image together)
 CHUNK_PATHS = 1 << 14   # the least paths a worker traces at once (Embree's per-call cost is amortized)
+_CHUNK_DIV = 4          # chunks per worker and batch (at least): the work balances between the threads
 
 # Strategies for the area lights (tests use the last two to check that each alone is unbiased).
 STRATEGY_MIS = 0       # light sampling and BRDF sampling, power heuristic
@@ -572,7 +582,7 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
         per_batch = max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
     n_max = npix * per_batch
     threads = max(1, int(threads))
-    chunk = max(CHUNK_PATHS, -(-n_max // (4 * threads)))
+    chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * threads)))
 
     batch = _Batch(n_max)
     spaces = queue.SimpleQueue()
