@@ -486,7 +486,7 @@ def test_missing_normals_mean_flat_shading(tmp_path):
 
 def test_textures_are_ignored_with_a_warning(tmp_path):
     g, floor = plane_gltf()
-    g.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    g.doc["materials"][0]["normalTexture"] = {"index": 0}
     g.scene(floor)
     with pytest.warns(PhotometriaWarning, match="textures are ignored"):
         load_mesh(g.write(tmp_path / "t.gltf"))

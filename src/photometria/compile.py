@@ -16,6 +16,7 @@ from .geometry.build import build_object
 from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
 from .scene.material import Material
 from .shading import records as R
+from .shading.texture import pack_textures
 
 
 @dataclass
@@ -53,6 +54,9 @@ class CompiledScene:
     area_vertices: np.ndarray = None  # (Nv, 3) polygon vertices, counter-clockwise about the normal
     area_tris: np.ndarray = None     # (T, 3, 3) triangles to sample points on polygons
     area_tri_cdf: np.ndarray = None  # (T,) cumulative area fraction within each light
+    uvs: np.ndarray = None           # (V, 2) float64 texture coordinates (zeros where a mesh has none)
+    textures: np.ndarray = None      # (N, 3) float32 linear texels of every texture (shading/texture.py)
+    tex_info: np.ndarray = None      # (T, TEX_COLS) int64; materials[:, M_KD_TEXTURE] indexes it
 
     @property
     def n_area_lights(self) -> int:
@@ -63,7 +67,8 @@ class CompiledScene:
         return int(self.faces.shape[0])
 
 
-def pack_material(m: Material, model_override=None) -> np.ndarray:
+def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.ndarray:
+    """A material record; ``kd_texture`` is the row of ``tex_info`` of its texture (−1: none)."""
     row = np.zeros(R.MATERIAL_COLS)
     row[R.M_MODEL] = R.MODEL_CODES[model_override or m.model]
     row[R.M_KA:R.M_KA + 3] = m.ka
@@ -73,6 +78,8 @@ def pack_material(m: Material, model_override=None) -> np.ndarray:
     if m.emission is not None:
         row[R.M_EMISSION:R.M_EMISSION + 3] = m.emission
     row[R.M_TWO_SIDED] = 1.0 if m.two_sided else 0.0
+    row[R.M_KD_TEXTURE] = kd_texture
+    row[R.M_KA_TEXTURED] = 1.0 if kd_texture >= 0 and tuple(m.ka) == tuple(m.kd) else 0.0
     return row
 
 
@@ -305,7 +312,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
                 raise e.located(file=scene.source, key_prefix=f"lights[{i + 1}]")
 
     materials, material_index, tri_material, tri_shading, tri_light = [], {}, [], [], []
-    positions, normals, faces = [], [], []
+    positions, normals, faces, uvs = [], [], [], []
     offset = 0
     for mesh, shading in parts:
         tri_light.append(area.emitters_of(mesh))
@@ -316,6 +323,8 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
         m = mesh.faces.shape[0]
         positions.append(mesh.positions)
         normals.append(mesh.normals)
+        mesh_uvs = getattr(mesh, "uvs", None)
+        uvs.append(np.zeros((mesh.positions.shape[0], 2)) if mesh_uvs is None else mesh_uvs)
         faces.append(mesh.faces.astype(np.int64) + offset)
         tri_material.append(np.full(m, material_index[key], dtype=np.int32))
         tri_shading.append(np.full(m, R.SHADING_CODES[shading], dtype=np.int8))
@@ -324,6 +333,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
     if parts:
         P = np.ascontiguousarray(np.concatenate(positions), dtype=np.float64)
         N = np.ascontiguousarray(np.concatenate(normals), dtype=np.float64)
+        UV = np.ascontiguousarray(np.concatenate(uvs), dtype=np.float64)
         F = np.ascontiguousarray(np.concatenate(faces), dtype=np.int32)
         tm = np.concatenate(tri_material)
         ts = np.concatenate(tri_shading)
@@ -331,6 +341,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
     else:
         P = np.zeros((0, 3))
         N = np.zeros((0, 3))
+        UV = np.zeros((0, 2))
         F = np.zeros((0, 3), dtype=np.int32)
         tm = np.zeros(0, dtype=np.int32)
         ts = np.zeros(0, dtype=np.int8)
@@ -344,7 +355,16 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
     else:
         ng = np.zeros((0, 3))
 
-    mat_rows = np.array([pack_material(m, settings.model) for m in materials]).reshape(-1, R.MATERIAL_COLS)
+    texture_list, texture_index, mat_rows = [], {}, []
+    for m in materials:
+        k = -1
+        if m.kd_texture is not None:
+            k = texture_index.setdefault(id(m.kd_texture), len(texture_list))
+            if k == len(texture_list):
+                texture_list.append(m.kd_texture)
+        mat_rows.append(pack_material(m, settings.model, k))
+    mat_rows = np.array(mat_rows).reshape(-1, R.MATERIAL_COLS)
+    textures, tex_info = pack_textures(texture_list)
     light_rows = np.array([pack_light(l) for l in scene.lights if not isinstance(l, AreaLight)]).reshape(-1, R.LIGHT_COLS)
     ambient = np.asarray(scene.ambient.radiance if scene.ambient else (0.0, 0.0, 0.0), dtype=np.float64)
 
@@ -364,4 +384,4 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
                          tri_shading=ts, materials=np.ascontiguousarray(mat_rows),
                          lights=np.ascontiguousarray(light_rows), ambient=ambient, camera=camera,
                          settings=settings, material_list=materials, extent=extent, tri_light=tl,
-                         **area.arrays())
+                         uvs=UV, textures=textures, tex_info=tex_info, **area.arrays())

@@ -10,12 +10,12 @@ transpose instead.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional
 
 import numpy as np
 
-from ..errors import PhotometriaError, one_of
+from ..errors import PhotometriaError, one_of, warn
 from ..io.meshes import clean_mesh, load_mesh, warn_dropped
 from ..scene.material import Material
 from ..scene.objects import NORMALS, Object
@@ -31,7 +31,8 @@ class TriangleMesh:
     ``positions`` (N, 3) float64 m; ``normals`` (N, 3) float64 unit shading normals, one per vertex;
     ``faces`` (M, 3) int32, counter-clockwise seen from the side the normals point to;
     ``material`` the resolved material; ``shading`` the object's shading override (None: the
-    render's); ``normals_mode`` the policy that made ``normals`` ("face" | "vertex" | "auto").
+    render's); ``normals_mode`` the policy that made ``normals`` ("face" | "vertex" | "auto");
+    ``uvs`` (N, 2) float64 texture coordinates where the material has a texture, else None.
     """
 
     positions: np.ndarray
@@ -41,24 +42,43 @@ class TriangleMesh:
     shading: Optional[str]
     normals_mode: str
     name: str = ""
+    uvs: Optional[np.ndarray] = None
 
 
 def _shape_mesh(obj: Object):
     make = getattr(primitives, obj.shape)
     V, F, N = make(**obj.params)
-    return [(V, F, N, None, obj.shape)]
+    return [(V, F, N, None, obj.shape, None)]
 
 
 def _object_parts(obj: Object, scene):
-    """(vertices, faces, normals or None, file material or None, name) per part, object space."""
+    """(vertices, faces, normals or None, file material or None, name, uvs or None) per part,
+    object space."""
     if obj.shape is not None:
         return _shape_mesh(obj)
     if obj.mesh is not None:
-        return [(p.vertices, p.faces, p.normals, p.material, p.name) for p in load_mesh(scene.resolve(obj.mesh))]
+        return [(p.vertices, p.faces, p.normals, p.material, p.name, p.uvs) for p in load_mesh(scene.resolve(obj.mesh))]
     source = f"object {obj.name!r}" if obj.name else None
-    V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals)
+    if obj.uvs is None:
+        V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals)
+        UV = None
+    else:
+        V, F, N, dropped, UV = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals, uvs=obj.uvs)
     warn_dropped(source or "object", dropped)
-    return [(V, F, N, None, obj.name)]
+    return [(V, F, N, None, obj.name, UV)]
+
+
+def _welded_normals(P, F, UV, compute):
+    """Computed normals for a mesh whose vertices are split along texture seams: ``compute``
+    (``(P, F) -> (P2, F2, N2)``) runs on the mesh welded by exact position, so the seams do not
+    show in the shading; each output vertex is a (textured vertex, normal) pair, in the order of
+    the textured vertices. Returns ``(P, F, N, UV)``."""
+    Pw, weld = np.unique(P + 0.0, axis=0, return_inverse=True)
+    Fw = weld.reshape(-1)[F]
+    _, F2, N2 = compute(Pw, Fw)
+    rows = np.stack([F.reshape(-1), np.asarray(F2).reshape(-1)], axis=1)
+    uniq, inv = np.unique(rows, axis=0, return_inverse=True)
+    return P[uniq[:, 0]], inv.reshape(-1, 3).astype(np.int64), N2[uniq[:, 1]], UV[uniq[:, 0]]
 
 
 def _fill_normals(N: np.ndarray, P: np.ndarray, F: np.ndarray, weighting: str) -> np.ndarray:
@@ -89,12 +109,21 @@ def build_object(obj: Object, scene, normals_override: Optional[str] = None) -> 
     mirror = flips_winding(M)
     chosen = scene.material_of(obj)
     out = []
-    for V, F, N, file_material, name in _object_parts(obj, scene):
+    for V, F, N, file_material, name, UV in _object_parts(obj, scene):
+        material = chosen or file_material or Material()
+        if material.kd_texture is None:
+            UV = None
+        elif UV is None:
+            warn(f"{name or 'an object'}: its material has a texture but the mesh has no texture coordinates; "
+                 "drawn untextured")
+            material = replace(material, kd_texture=None)
         P = np.asarray(V, dtype=np.float64) if identity else transform_points(M, V)
         F = np.asarray(F, dtype=np.int64)
         if mirror:
             F = flip_faces(F)
         if mode == "face":
+            if UV is not None:
+                UV = UV[F].reshape(-1, 2)
             P, F, Nw = split_faces(P, F)
         elif N is not None:
             if identity:
@@ -103,17 +132,22 @@ def build_object(obj: Object, scene, normals_override: Optional[str] = None) -> 
             else:
                 Nw = transform_normals(M, N)
         elif mode == "vertex":
-            Nw = vertex_normals(P, F, obj.normal_weighting)
+            if UV is not None:
+                P, F, Nw, UV = _welded_normals(P, F, UV, lambda p, f: (p, f, vertex_normals(p, f, obj.normal_weighting)))
+            else:
+                Nw = vertex_normals(P, F, obj.normal_weighting)
+        elif UV is not None:
+            P, F, Nw, UV = _welded_normals(P, F, UV, lambda p, f: crease_split(p, f, obj.crease_angle, obj.normal_weighting))
         else:
             P, F, Nw = crease_split(P, F, obj.crease_angle, obj.normal_weighting)
         Nw = _fill_normals(Nw, P, F, obj.normal_weighting)
         if P.shape[0] >= 2**31:
             raise PhotometriaError(f"the mesh has {P.shape[0]} vertices", "fewer than 2^31 vertices", key="mesh")
-        material = chosen or file_material or Material()
         out.append(TriangleMesh(positions=np.ascontiguousarray(P, dtype=np.float64),
                                 normals=np.ascontiguousarray(Nw, dtype=np.float64),
                                 faces=np.ascontiguousarray(F, dtype=np.int32),
-                                material=material, shading=obj.shading, normals_mode=mode, name=name or ""))
+                                material=material, shading=obj.shading, normals_mode=mode, name=name or "",
+                                uvs=None if UV is None else np.ascontiguousarray(UV, dtype=np.float64)))
     return out
 
 

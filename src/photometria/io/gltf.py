@@ -52,7 +52,12 @@ glTF has no ambient light; a file with lights gets none.
   reflects of a uniform ambient light). ``kd + ks`` exceeds 1 by at most 0.04·(1 − m).
 - ``emissiveFactor`` × ``KHR_materials_emissive_strength.emissiveStrength`` → ``emission``
   (nits), ``two_sided = doubleSided``.
-- Textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
+- ``baseColorTexture`` (its image from a file beside the glTF, a data URI or a .glb bufferView,
+  PNG or JPEG, sRGB-decoded; its sampler's ``wrapS``/``wrapT``; ``TEXCOORD_0``, v = 0 at the top
+  of the image) → ``kd_texture``, multiplying ``kd`` (so ``baseColorFactor`` scales it; for a
+  metal it is b·(1 − m)·texture; ``ks`` is untextured). Another ``texCoord`` than 0, a missing
+  image file or an image in another format draws untextured (a warning); an unreadable image is an
+  error. Other textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
   primitive without a material gets photometria's default material. A primitive without
   ``NORMAL`` is shaded with face normals in a glTF scene, as glTF requires flat normals then.
 
@@ -118,6 +123,7 @@ class GltfDocument:
         self._buffers: dict = {}
         self._meshes: dict = {}
         self._materials: dict = {}
+        self._textures: dict = {}
         self._walk = None
 
     # -- errors and checked values ------------------------------------------------------------
@@ -610,7 +616,7 @@ def _primitives(d: GltfDocument, mi: int) -> list:
         else:
             idx = np.arange(len(V), dtype=np.int64)
         F = _triangles(d, idx, mode, ptr)
-        out.append((V, F, N, material, ptr))
+        out.append((V, F, N, material, ptr, attrs))
     d._meshes[mi] = out
     return out
 
@@ -636,10 +642,14 @@ def pbr_material(d: GltfDocument, index: int) -> Material:
     double = m.get("doubleSided", False)
     if not isinstance(double, bool):
         raise d.error(f"{ptr}/doubleSided", f"= {_show(double)} is not true or false", "true or false")
-    if any(k in pbr for k in _TEXTURE_KEYS) or any(k in m for k in _TEXTURE_KEYS):
-        d.note("textures are ignored; using the materials' colour factors")
+    others = sorted(k for k in _TEXTURE_KEYS if k != "baseColorTexture" and (k in pbr or k in m))
+    if others:
+        d.note(f"textures are ignored except baseColorTexture ({', '.join(others)}); using the colour factors")
+    texture = None
+    if "baseColorTexture" in pbr:
+        texture = _base_color_texture(d, pbr["baseColorTexture"], f"{ptr}/pbrMetallicRoughness/baseColorTexture")
     emission = tuple(e * strength for e in emissive)
-    kw = dict(emission=emission if max(emission) > 0 else None, two_sided=double,
+    kw = dict(emission=emission if max(emission) > 0 else None, two_sided=double, kd_texture=texture,
               name=m.get("name") if isinstance(m.get("name"), str) else f"material {index}")
     if "metallicFactor" not in pbr and "roughnessFactor" not in pbr:
         return Material(model="lambert", kd=b, **kw)
@@ -651,6 +661,102 @@ def pbr_material(d: GltfDocument, index: int) -> Material:
     p = P_MAX if r4 <= 2.0 / (P_MAX + 2.0) else min(P_MAX, max(P_MIN, 2.0 / r4 - 2.0))
     ka = tuple(min(1.0, x + y) for x, y in zip(kd, ks))
     return Material(model="blinn-phong", kd=kd, ks=ks, ka=ka, p=p, **kw)
+
+
+_IMAGE_EXTENSIONS = ("EXT_texture_webp", "KHR_texture_basisu", "MSFT_texture_dds")
+_WRAPS = (10497, 33071, 33648)
+
+
+def _base_color_texture(d: GltfDocument, info, ptr: str):
+    """The Texture of a ``baseColorTexture`` textureInfo (None, with a note, where it cannot be
+    used: another texCoord set, no image photometria can decode, a missing image file)."""
+    from ..shading.texture import decode_image
+
+    info = d.obj(info, ptr)
+    ti = d.ref(info.get("index"), "textures", f"{ptr}/index")
+    tex_coord = d.integer(info.get("texCoord", 0), f"{ptr}/texCoord")
+    if tex_coord != 0:
+        d.note(f"{ptr} uses TEXCOORD_{tex_coord}; only TEXCOORD_0 is supported, so it is drawn untextured")
+        return None
+    if isinstance(info.get("extensions"), dict) and "KHR_texture_transform" in info["extensions"]:
+        d.note("KHR_texture_transform is ignored")
+    tptr = f"/textures/{ti}"
+    t = d.item("textures", ti)
+    wrap_s = wrap_t = 10497
+    if t.get("sampler") is not None:
+        si = d.ref(t["sampler"], "samplers", f"{tptr}/sampler")
+        sampler = d.item("samplers", si)
+        for axis in ("wrapS", "wrapT"):
+            w = sampler.get(axis, 10497)
+            if isinstance(w, bool) or w not in _WRAPS:
+                raise d.error(f"/samplers/{si}/{axis}", f"= {_show(w)} is not a wrap mode",
+                              "10497 (REPEAT), 33071 (CLAMP_TO_EDGE) or 33648 (MIRRORED_REPEAT)")
+        wrap_s, wrap_t = sampler.get("wrapS", 10497), sampler.get("wrapT", 10497)
+    if t.get("source") is None:
+        exts = sorted(set(t.get("extensions") or {}) & set(_IMAGE_EXTENSIONS)) if isinstance(t.get("extensions"), dict) else []
+        d.note(f"{tptr} has no PNG or JPEG source" + (f" (only {', '.join(exts)})" if exts else "")
+               + "; drawn untextured")
+        return None
+    ii = d.ref(t["source"], "images", f"{tptr}/source")
+    key = (ii, wrap_s, wrap_t)
+    if key in d._textures:
+        return d._textures[key]
+    iptr = f"/images/{ii}"
+    image = d.item("images", ii)
+    uri = image.get("uri")
+    source = d.path
+    if uri is not None:
+        if not isinstance(uri, str):
+            raise d.error(f"{iptr}/uri", f"= {_show(uri)} is not a string", "a data: URI or a relative file name")
+        if uri.startswith("data:"):
+            head, comma, payload = uri.partition(",")
+            if not comma or not head.endswith(";base64"):
+                raise d.error(f"{iptr}/uri", "is a data URI that is not base64", "data:image/png;base64,...")
+            try:
+                data = base64.b64decode(payload, validate=True)
+            except (binascii.Error, ValueError):
+                raise d.error(f"{iptr}/uri", "holds invalid base64 data", "a valid base64 data URI") from None
+        else:
+            if "://" in uri or uri.startswith(("/", "\\")):
+                raise d.error(f"{iptr}/uri", f"= {_show(uri)} is not a relative file name",
+                              "a data: URI or a file name relative to the glTF file")
+            p = d.path.parent / urllib.parse.unquote(uri)
+            if not p.exists():
+                warn(f"{d.path}: {iptr}: texture image {str(p)!r} not found; the material is untextured")
+                d._textures[key] = None
+                return None
+            source = p
+            try:
+                data = p.read_bytes()
+            except OSError as e:
+                raise PhotometriaError(f"cannot read the texture image: {e.strerror or e}", "a readable PNG or JPEG image",
+                                       file=p) from None
+    elif image.get("bufferView") is not None:
+        view, _ = d.view(d.ref(image["bufferView"], "bufferViews", f"{iptr}/bufferView"))
+        data = bytes(view)
+    else:
+        raise d.error(iptr, "has neither a uri nor a bufferView", "an image with a uri or a bufferView")
+    try:
+        tex = decode_image(data, source, wrap_s=wrap_s, wrap_t=wrap_t)
+    except PhotometriaError as e:
+        if source == d.path and e.key is None:
+            e.key = iptr
+        raise
+    d._textures[key] = tex
+    return tex
+
+
+def _texcoords(d: GltfDocument, attrs: dict, n: int, ptr: str):
+    """A primitive's TEXCOORD_0 (n, 2) float64, or None (with a note) where it has none."""
+    if "TEXCOORD_0" not in attrs:
+        d.note(f"{ptr} has a base colour texture but no TEXCOORD_0; drawn untextured")
+        return None
+    aptr = f"{ptr}/attributes/TEXCOORD_0"
+    UV = d.accessor(d.ref(attrs["TEXCOORD_0"], "accessors", aptr), aptr, ("VEC2",))
+    if len(UV) != n:
+        raise d.error(aptr, f"has {len(UV)} texture coordinates for {n} positions", "one per position")
+    check_vertices(UV, source=d.path, key=aptr, what="texture coordinate")
+    return UV
 
 
 def _part_name(d: GltfDocument, node_index: int, node: dict, mi: int, pi: int, n_prims: int) -> str:
@@ -679,11 +785,17 @@ def _mesh_parts(d: GltfDocument) -> list:
             if prim is None:
                 skipped += 1
                 continue
-            V, F, N, mat, ptr = prim
+            V, F, N, mat, ptr, attrs = prim
             P = transform_points(M, V)
             Nw = None if N is None else transform_normals(M, N)
             Fw = flip_faces(F) if flips_winding(M) else F
-            out.append((P, Fw, Nw, _material(d, mat), _part_name(d, ni, node, mi, pi, len(prims)), ptr))
+            material = _material(d, mat)
+            UV = None
+            if material is not None and material.kd_texture is not None:
+                UV = _texcoords(d, attrs, len(V), ptr)
+                if UV is None:
+                    material = replace(material, kd_texture=None)
+            out.append((P, Fw, Nw, material, _part_name(d, ni, node, mi, pi, len(prims)), ptr, UV))
     if skipped:
         d.note(f"skipped {skipped} point, line or position-less primitive{'s' if skipped != 1 else ''}")
     if hidden:
@@ -897,7 +1009,7 @@ def load_gltf_scene(path, width=None, height=None, ground=False) -> Scene:
         d.flush_notes()
         parts = []
     objects = [Object(vertices=p.vertices, faces=p.faces, vertex_normals=p.normals, material=p.material,
-                      normals="auto" if p.normals is not None else "face", name=p.name) for p in parts]
+                      normals="auto" if p.normals is not None else "face", name=p.name, uvs=p.uvs) for p in parts]
 
     ambient = None
     if parts and (not lights or ground):

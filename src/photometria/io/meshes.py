@@ -13,7 +13,7 @@ as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a mil
 anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
 a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
 made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
-different ``vn`` becomes two vertices. PLY and STL go through trimesh with ``process=False``, which keeps their
+different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY and STL go through trimesh with ``process=False``, which keeps their
 vertices and normals as stored. glTF and GLB are read by :mod:`photometria.io.gltf` (node
 transforms, the scene's nodes, per-primitive materials), which trimesh gets wrong in places.
 
@@ -22,17 +22,22 @@ Material mapping (into :class:`photometria.scene.Material`):
 - MTL ``Kd`` → kd, ``Ka`` → ka, ``Ks`` → ks, ``Ns`` → p, ``Ke`` (if any channel > 0) → emission
   (nits). ``illum`` 0 or 1 → "lambert", 2 and higher → "blinn-phong". Without ``illum``, a
   material is "blinn-phong" if it has a non-zero ``Ks`` and "lambert" otherwise. Missing keys take
-  Material's defaults. Texture maps are ignored (with a warning).
+  Material's defaults. ``map_Kd file`` (relative to the MTL file; options such as ``-s``/``-o``
+  are ignored with a warning) → ``kd_texture``, which multiplies ``Kd`` (``Kd`` defaults to 1
+  then); the faces' ``vt`` become the part's ``uvs`` (repeat wrapping, v = 0 at the bottom of the
+  image). A missing texture file is a warning (untextured), an unreadable one an error. Other
+  texture maps are ignored (with a warning).
 - glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
   material; with ``metallicFactor`` or ``roughnessFactor``, a "blinn-phong" approximation;
   ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits). The mapping is
-  documented in :mod:`photometria.io.gltf`. Textures are ignored.
+  documented in :mod:`photometria.io.gltf`. ``baseColorTexture`` (with ``TEXCOORD_0`` and its
+  sampler's wrap modes) → ``kd_texture``; other textures are ignored.
 """
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
 
@@ -53,7 +58,9 @@ class MeshPart:
     ``vertices`` (N, 3) float64 (the file's units, metres for glTF), ``faces`` (M, 3) int64
     counter-clockwise triangles, ``normals`` (N, 3) float64 unit vertex normals only where the file
     has its own (OBJ ``vn``, PLY ``nx ny nz``, glTF ``NORMAL``), else None; ``material`` the file's
-    material for these faces, or None.
+    material for these faces, or None; ``uvs`` (N, 2) float64 texture coordinates where the
+    material has a texture (OBJ ``vt`` with v flipped, glTF ``TEXCOORD_0``: (0, 0) is the top-left
+    of the image, see :mod:`photometria.shading.texture`), else None.
     """
 
     vertices: np.ndarray
@@ -61,6 +68,7 @@ class MeshPart:
     normals: Optional[np.ndarray] = None
     material: Optional[Material] = None
     name: str = ""
+    uvs: Optional[np.ndarray] = None
 
 
 # --------------------------------------------------------------------------- validation
@@ -122,18 +130,18 @@ def degenerate_faces(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return rep | (cross_len <= 1e-12 * longest2)
 
 
-def _compact(V, F, N):
+def _compact(V, F, N, UV=None):
     """Drop vertices no face uses, keeping the order of the others."""
     used = np.zeros(len(V), dtype=bool)
     used[F.ravel()] = True
     if used.all():
-        return V, F, N
+        return V, F, N, UV
     remap = np.cumsum(used) - 1
-    return V[used], remap[F], (None if N is None else N[used])
+    return V[used], remap[F], (None if N is None else N[used]), (None if UV is None else UV[used])
 
 
 def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_empty: bool = False,
-               number_faces: bool = True):
+               number_faces: bool = True, uvs=None):
     """Check a triangle mesh as SPEC §9 asks and drop its degenerate triangles.
 
     Returns ``(V (N,3) float64, F (M,3) int64, N (N,3) unit float64 or None, dropped)``, with
@@ -141,6 +149,8 @@ def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_em
     PhotometriaError (``file=source``) for a non-finite vertex or normal, an index out of range, or
     (unless ``allow_empty``) no valid triangle. Zero-length normals are kept as zero rows, for the
     caller to replace by computed ones. Does not warn: the caller reports ``dropped`` once per file.
+    With ``uvs`` (N, 2) texture coordinates given (not None), they are checked and compacted with
+    the vertices and returned fifth: ``(V, F, N, dropped, UV)``.
     """
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces)
@@ -165,6 +175,13 @@ def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_em
         check_vertices(N, source=source, key=key, what="normal")
         length = np.sqrt(np.einsum("ij,ij->i", N, N))
         N = N / np.where(length > 0, length, 1.0)[:, None]
+    UV = None
+    if uvs is not None:
+        UV = np.asarray(uvs, dtype=np.float64)
+        if UV.shape != (V.shape[0], 2):
+            raise PhotometriaError(f"texture coordinates have shape {UV.shape}, vertices {V.shape}",
+                                   "one (u, v) per vertex", file=source, key=key)
+        check_vertices(UV, source=source, key=key, what="texture coordinate")
     check_indices(F, len(V), source=source, key=key, number_faces=number_faces)
     bad = degenerate_faces(V, F) if len(F) else np.zeros(0, dtype=bool)
     dropped = int(bad.sum())
@@ -172,12 +189,13 @@ def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_em
         F = F[~bad]
     if len(F) == 0:
         if allow_empty:
-            return V[:0], F, (None if N is None else N[:0]), dropped
+            out = V[:0], F, (None if N is None else N[:0]), dropped
+            return out if uvs is None else out + (None if UV is None else UV[:0],)
         extra = f" (its {_plural(dropped, 'triangle')} {'is' if dropped == 1 else 'are all'} degenerate)" if dropped else ""
         raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area",
                                file=source, key=key)
-    V, F, N = _compact(V, F, N)
-    return V, F, N, dropped
+    V, F, N, UV = _compact(V, F, N, UV)
+    return (V, F, N, dropped) if uvs is None else (V, F, N, dropped, UV)
 
 
 def warn_dropped(source, dropped: int) -> None:
@@ -210,13 +228,16 @@ def load_mesh(path) -> list[MeshPart]:
     else:
         raw = _load_with_trimesh(path, ext)
     parts, dropped = [], 0
-    for V, F, N, material, name, key in raw:
+    for V, F, N, material, name, key, UV in raw:
         # No face numbers in messages here: trimesh renumbers faces when it triangulates, and
         # OBJ faces were already checked, with their line, while parsing.
-        V, F, N, d = clean_mesh(V, F, N, source=path, key=key, allow_empty=True, number_faces=False)
+        V, F, N, d, UV = clean_mesh(V, F, N, source=path, key=key, allow_empty=True, number_faces=False,
+                                    uvs=UV if UV is not None else np.zeros((len(V), 2)))
+        if material is None or material.kd_texture is None:
+            UV = None
         dropped += d
         if len(F):
-            parts.append(MeshPart(V, F, N, material, name))
+            parts.append(MeshPart(V, F, N, material, name, UV))
     if not parts:
         extra = f" (its {_plural(dropped, 'triangle')} {'is' if dropped == 1 else 'are all'} degenerate)" if dropped else ""
         raise PhotometriaError("the mesh has no valid triangle" + extra, "at least one triangle of non-zero area", file=path)
@@ -270,12 +291,13 @@ def _floats(tokens, count: int, path, line: int, what: str) -> list[float]:
 
 def _parse_obj_slow(path: Path, text: str):
     """Line by line, for every OBJ (comments, continuations, odd tokens), with exact error lines."""
-    v_rows, v_lines, vn_rows, vn_lines = [], [], [], []
-    # Faces grouped by material (usemtl), in order of first use: name -> [corner v, corner n, line per triangle]
+    v_rows, v_lines, vn_rows, vn_lines, vt_rows, vt_lines = [], [], [], [], [], []
+    # Faces grouped by material (usemtl), in order of first use:
+    # name -> [corner v, corner n, line per triangle, corner vt]
     groups: dict = {}
-    current = groups.setdefault(None, ([], [], []))
+    current = groups.setdefault(None, ([], [], [], []))
     mtllibs: list[tuple[str, int]] = []
-    nv = nn = 0
+    nv = nn = nt = 0
     for no, line in _logical_lines(text):
         tag, _, rest = line.replace("\t", " ").partition(" ")
         if tag == "v":
@@ -286,16 +308,23 @@ def _parse_obj_slow(path: Path, text: str):
             vn_rows.append(_floats(rest.split(), 3, path, no, "normal"))
             vn_lines.append(no)
             nn += 1
+        elif tag == "vt":
+            toks = rest.split()
+            uv = _floats(toks, min(2, max(len(toks), 1)), path, no, "texture coordinate")
+            vt_rows.append((uv + [0.0])[:2])
+            vt_lines.append(no)
+            nt += 1
         elif tag == "f":
             toks = rest.split()
             if len(toks) < 3:
                 raise PhotometriaError(f"a face with {len(toks)} vertices", "f with at least 3 vertices", file=path, line=no)
-            cv, cn = [], []
+            cv, cn, ct = [], [], []
             for tok in toks:
                 fields = tok.split("/")
                 try:
                     vi = int(fields[0])
                     ni = int(fields[2]) if len(fields) > 2 and fields[2] else None
+                    ti = int(fields[1]) if len(fields) > 1 and fields[1] else None
                 except ValueError:
                     raise PhotometriaError(f"cannot read face vertex {tok!r}", "v, v/vt, v//vn or v/vt/vn with integer indices",
                                            file=path, line=no) from None
@@ -320,24 +349,37 @@ def _parse_obj_slow(path: Path, text: str):
                                                f"indices 1..{nn} or -1..-{nn}", file=path, line=no)
                 else:
                     raise PhotometriaError("normal index 0", "OBJ indices start at 1", file=path, line=no)
+                if ti is None:
+                    ti = -1
+                elif ti > 0:
+                    ti -= 1
+                elif ti < 0:
+                    ti += nt
+                    if ti < 0:
+                        raise PhotometriaError(f"texture coordinate index {fields[1]} is out of range ({nt} so far)",
+                                               f"indices 1..{nt} or -1..-{nt}", file=path, line=no)
+                else:
+                    raise PhotometriaError("texture coordinate index 0", "OBJ indices start at 1", file=path, line=no)
                 cv.append(vi)
                 cn.append(ni)
+                ct.append(ti)
             # Polygons become fans (v0, vk, vk+1), as trimesh and most loaders triangulate them.
             for k in range(1, len(cv) - 1):
                 current[0].extend((cv[0], cv[k], cv[k + 1]))
                 current[1].extend((cn[0], cn[k], cn[k + 1]))
                 current[2].append(no)
+                current[3].extend((ct[0], ct[k], ct[k + 1]))
         elif tag == "usemtl":
-            current = groups.setdefault(rest.strip() or None, ([], [], []))
+            current = groups.setdefault(rest.strip() or None, ([], [], [], []))
         elif tag == "mtllib":
             if rest.strip():
                 mtllibs.append((rest.strip(), no))
-        # vt, o, g, s, l, p and anything else: not needed for shading.
+        # o, g, s, l, p and anything else: not needed for shading.
     V = np.array(v_rows, dtype=np.float64).reshape(-1, 3)
     VN = np.array(vn_rows, dtype=np.float64).reshape(-1, 3)
-    groups = {k: (np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64), np.asarray(c, dtype=np.int64))
-              for k, (a, b, c) in groups.items()}
-    return V, np.asarray(v_lines), VN, np.asarray(vn_lines), groups, mtllibs
+    VT = np.array(vt_rows, dtype=np.float64).reshape(-1, 2)
+    groups = {k: tuple(np.asarray(x, dtype=np.int64) for x in g) for k, g in groups.items()}
+    return V, np.asarray(v_lines), VN, np.asarray(vn_lines), groups, mtllibs, VT, np.asarray(vt_lines)
 
 
 def _bulk_numbers(text: str, count: int, dtype=np.int64):
@@ -359,7 +401,7 @@ def _parse_obj_fast(text: str):
     reports errors with their lines)."""
     if "\\" in text:
         return None
-    v_rest, v_no, vn_rest, vn_no, f_rest, f_no = [], [], [], [], [], []
+    v_rest, v_no, vn_rest, vn_no, vt_rest, vt_no, f_rest, f_no = [], [], [], [], [], [], [], []
     changes, mtllibs = [(-1, None)], []  # (line index, material) where usemtl switches
     for i, raw in enumerate(text.splitlines()):
         line = raw.strip()
@@ -374,7 +416,10 @@ def _parse_obj_fast(text: str):
             elif c1 == "n" and line[2:3] in (" ", "\t"):
                 vn_rest.append(line[3:])
                 vn_no.append(i)
-            elif line == "v" or line == "vn":
+            elif c1 == "t" and line[2:3] in (" ", "\t"):
+                vt_rest.append(line[3:])
+                vt_no.append(i)
+            elif line == "v" or line == "vn" or line == "vt":
                 return None  # an empty entry: an error the slow parser reports
         elif c == "f":
             if line[1:2] in (" ", "\t"):
@@ -390,22 +435,23 @@ def _parse_obj_fast(text: str):
             elif tag == "mtllib" and rest:
                 mtllibs.append((rest, i + 1))
 
-    def floats3(rows):
+    def floats3(rows, n=3):
         if not rows:
-            return np.zeros((0, 3))
+            return np.zeros((0, n))
         counts = set(map(len, map(str.split, rows)))
         if len(counts) != 1:
             return None
         k = counts.pop()
-        if k < 3:
+        if k < n:
             return None
         a = _bulk_numbers(" ".join(rows), k * len(rows), np.float64)
-        return None if a is None else a.reshape(-1, k)[:, :3]
+        return None if a is None else a.reshape(-1, k)[:, :n]
 
-    V, VN = floats3(v_rest), floats3(vn_rest)
-    if V is None or VN is None:
+    V, VN, VT = floats3(v_rest), floats3(vn_rest), floats3(vt_rest, 2)
+    if V is None or VN is None or VT is None:
         return None
     v_no, vn_no, f_no = np.asarray(v_no), np.asarray(vn_no), np.asarray(f_no, dtype=np.int64)
+    vt_no = np.asarray(vt_no)
 
     # Faces: find the tokens and lines from the bytes, so nothing runs per corner in Python.
     joined = "\n".join(f_rest)
@@ -415,7 +461,7 @@ def _parse_obj_fast(text: str):
         return None
     n_faces = len(f_rest)
     if n_faces == 0:
-        cv = cn = np.zeros(0, dtype=np.int64)
+        cv = cn = ct = np.zeros(0, dtype=np.int64)
         tri_line = np.zeros(0, dtype=np.int64)
         tri_group = np.zeros(0, dtype=np.int64)
     else:
@@ -435,17 +481,19 @@ def _parse_obj_fast(text: str):
             ints = _bulk_numbers(joined, n_tok)
             if ints is None:
                 return None
-            vi, ni = ints, None
+            vi, ni, ti = ints, None, None
         elif s == 1:  # v/vt
             ints = _bulk_numbers(joined.replace("/", " "), 2 * n_tok)
             if ints is None:
                 return None
-            vi, ni = ints[0::2], None
+            vi, ni, ti = ints[0::2], None, ints[1::2]
         else:  # v/vt/vn or v//vn: give an empty vt a placeholder so every corner has 3 numbers
             ints = _bulk_numbers(joined.replace("//", "/0/").replace("/", " "), 3 * n_tok)
             if ints is None:
                 return None
-            vi, ni = ints[0::3], ints[2::3]
+            vi, ni, ti = ints[0::3], ints[2::3], ints[1::3]
+            if np.all(ti == 0):
+                ti = None
         # Resolve OBJ's 1-based and negative (relative to the vertices read so far) indices.
         line_idx = f_no[line_of_tok]
 
@@ -467,6 +515,14 @@ def _parse_obj_fast(text: str):
             ni = resolve(ni, vn_no)
             if ni is None:
                 return None
+        if ti is None:
+            ti = np.full(n_tok, -1, dtype=np.int64)
+        else:
+            no_t = ti == 0  # v//vn corners among v/vt/vn ones
+            ti = resolve(np.where(no_t, 1, ti), vt_no)
+            if ti is None:
+                return None
+            ti[no_t] = -1
         # Fans (v0, vk, vk+1) per polygon, as the slow parser makes them.
         first = np.cumsum(per_face) - per_face
         n_tri = per_face - 2
@@ -474,7 +530,7 @@ def _parse_obj_fast(text: str):
         k = np.arange(int(n_tri.sum())) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri) + 1
         c0 = first[tri_face]
         corners = np.stack([c0, c0 + k, c0 + k + 1], axis=1).ravel()
-        cv, cn = vi[corners], ni[corners]
+        cv, cn, ct = vi[corners], ni[corners], ti[corners]
         tri_line = f_no[tri_face] + 1
         change_lines = np.array([c[0] for c in changes])
         tri_group = np.searchsorted(change_lines, f_no[tri_face], side="right") - 1
@@ -488,8 +544,8 @@ def _parse_obj_fast(text: str):
     for name, gid in names.items():
         sel = np.flatnonzero(tri_gid == gid)
         corner_sel = (3 * sel[:, None] + np.arange(3)).ravel()
-        groups[name] = (cv[corner_sel], cn[corner_sel], tri_line[sel])
-    return V, v_no + 1, VN, vn_no + 1, groups, mtllibs
+        groups[name] = (cv[corner_sel], cn[corner_sel], tri_line[sel], ct[corner_sel])
+    return V, v_no + 1, VN, vn_no + 1, groups, mtllibs, VT, vt_no + 1
 
 
 def _load_obj(path: Path):
@@ -497,8 +553,8 @@ def _load_obj(path: Path):
     parsed = _parse_obj_fast(text)
     if parsed is None:
         parsed = _parse_obj_slow(path, text)
-    V, v_lines, VN, vn_lines, groups, mtllibs = parsed
-    nv, nn = len(V), len(VN)
+    V, v_lines, VN, vn_lines, groups, mtllibs, VT, vt_lines = parsed
+    nv, nn, nt = len(V), len(VN), len(VT)
     check_vertices(V, source=path, base=1, lines=v_lines)
     check_vertices(VN, source=path, what="normal", base=1, lines=vn_lines)
 
@@ -509,8 +565,8 @@ def _load_obj(path: Path):
         warn(f"{path}: usemtl without a mtllib; using the default material")
 
     out = []
-    partial_normals = False
-    for name, (cv, cn, tri_lines) in groups.items():
+    partial_normals = partial_uvs = False
+    for name, (cv, cn, tri_lines, ct) in groups.items():
         if not len(cv):
             continue
         bad = cv >= nv
@@ -523,8 +579,39 @@ def _load_obj(path: Path):
             c = int(np.argmax(bad))
             raise PhotometriaError(f"normal index {cn[c] + 1} is out of range ({_plural(nn, 'normal')})",
                                    f"indices 1..{nn}", file=path, line=int(tri_lines[c // 3]))
+        material = None
+        if name is not None and materials is not None:
+            material = materials.get(name)
+            if material is None:
+                warn(f"{path}: material {name!r} is not in its material library; using the default material")
+        # Texture coordinates only matter (and only split vertices) where a texture uses them.
+        use_t = False
+        if material is not None and material.kd_texture is not None:
+            has_t = ct >= 0
+            if has_t.all():
+                bad = ct >= nt
+                if bad.any():
+                    c = int(np.argmax(bad))
+                    raise PhotometriaError(f"texture coordinate index {ct[c] + 1} is out of range ({nt} vt)",
+                                           f"indices 1..{nt}", file=path, line=int(tri_lines[c // 3]))
+                check_vertices(VT, source=path, what="texture coordinate", base=1, lines=vt_lines)
+                use_t = True
+            else:
+                partial_uvs = True
+                material = replace(material, kd_texture=None)
         has_n = cn >= 0
-        if has_n.all():
+        PT = None
+        if use_t:
+            # A vertex used with two different (vt, vn) becomes two vertices; rows sort by v first,
+            # which keeps the file's vertex order.
+            cols = [cv, ct] + ([cn] if has_n.all() else [])
+            if not has_n.all():
+                partial_normals |= bool(has_n.any())
+            uniq, inv = np.unique(np.stack(cols, axis=1), axis=0, return_inverse=True)
+            PV, PT = V[uniq[:, 0]], VT[uniq[:, 1]]
+            PN = VN[uniq[:, 2]] if len(cols) == 3 else None
+            PT = np.column_stack([PT[:, 0], 1.0 - PT[:, 1]])  # OBJ's v = 0 is the bottom row: to glTF's
+        elif has_n.all():
             # A vertex used with two different normals becomes two vertices; sorting by (v, vn)
             # keeps the file's vertex order.
             key = cv * max(nn, 1) + cn
@@ -535,14 +622,12 @@ def _load_obj(path: Path):
             uniq, inv = np.unique(cv, return_inverse=True)
             PV, PN = V[uniq], None
         F = inv.reshape(-1, 3).astype(np.int64)
-        material = None
-        if name is not None and materials is not None:
-            material = materials.get(name)
-            if material is None:
-                warn(f"{path}: material {name!r} is not in its material library; using the default material")
-        out.append((PV, F, PN, material, name or "", None))
+        out.append((PV, F, PN, material, name or "", None, PT))
     if partial_normals:
         warn(f"{path}: only some faces have vertex normals (vn); computing all of them instead")
+    if partial_uvs:
+        warn(f"{path}: a textured material is used by faces without texture coordinates (vt); "
+             "those parts are drawn untextured")
     return out
 
 
@@ -579,6 +664,7 @@ def parse_mtl(path) -> dict:
     text = _read_text(path, "MTL file")
     entries: list[tuple[str, int, dict]] = []  # (name, line of newmtl, {key: (value, line)})
     textures: set = set()
+    loaded: dict = {}  # texture file -> Texture (a file named by several materials is read once)
     for no, line in _logical_lines(text):
         toks = line.split()
         tag = toks[0].lower()
@@ -601,14 +687,67 @@ def parse_mtl(path) -> dict:
             fields[tag] = (tuple(vals), no)
         elif tag in ("ns", "illum"):
             fields[tag] = (_floats(toks[1:], 1, path, no, toks[0])[0], no)
+        elif tag == "map_kd":
+            tex = _map_kd(path, no, line, loaded)
+            if tex is not None:
+                fields["map_kd"] = (tex, no)
         elif tag.startswith("map_") or tag in ("bump", "disp", "decal", "refl"):
             textures.add(toks[0])
     if textures:
-        warn(f"{path}: texture maps are ignored ({', '.join(sorted(textures))})")
+        warn(f"{path}: texture maps other than map_Kd are ignored ({', '.join(sorted(textures))})")
     out = {}
     for name, line, fields in entries:
         out[name] = _mtl_material(path, name, line, fields)
     return out
+
+
+# map_Kd options and how many values each takes (MTL spec); all are ignored with a warning.
+_MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-clamp": 1, "-imfchan": 1,
+                "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-texres": 1}
+
+
+def _map_kd(path: Path, no: int, line: str, loaded: dict):
+    """The Texture of a ``map_Kd [options] file`` line (file relative to the MTL file), or None
+    with a warning when the file does not exist. Raises PhotometriaError for an unreadable image."""
+    from ..shading.texture import load_texture
+
+    toks = line.split()[1:]
+    ignored = []
+    while toks and toks[0].lower() in _MAP_OPTIONS:
+        opt = toks[0]
+        n = _MAP_OPTIONS[opt.lower()]
+        k = 1
+        # -o, -s and -t take 1 to 3 numbers
+        while k <= n and k < len(toks) and _is_number(toks[k]):
+            k += 1
+        if opt.lower() in ("-o", "-s", "-t") and k == 1:
+            break
+        if k == 1 and n:
+            k = 2
+        ignored.append(" ".join(toks[:k]))
+        toks = toks[k:]
+    if ignored:
+        warn(f"{path}:{no}: map_Kd options are not supported; ignored ({', '.join(ignored)})")
+    if not toks:
+        warn(f"{path}:{no}: map_Kd without a file name; ignored")
+        return None
+    name = " ".join(toks)  # file names may hold spaces
+    candidates = [path.parent / name, path.parent / Path(name.replace("\\", "/")).name]
+    found = next((c for c in candidates if c.is_file()), None)
+    if found is None:
+        warn(f"{path}:{no}: texture {name!r} not found; the material is untextured")
+        return None
+    if found not in loaded:
+        loaded[found] = load_texture(found)
+    return loaded[found]
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
 
 
 def _mtl_material(path: Path, name: str, line: int, fields: dict) -> Material:
@@ -620,6 +759,9 @@ def _mtl_material(path: Path, name: str, line: int, fields: dict) -> Material:
         del kw["emission"]
     if "ns" in fields:
         kw["p"] = fields["ns"][0]
+    if "map_kd" in fields:
+        kw["kd_texture"] = fields["map_kd"][0]
+        kw.setdefault("kd", (1.0, 1.0, 1.0))  # the texture alone, where no Kd scales it
     if "illum" in fields:
         illum = fields["illum"][0]
         kw["model"] = "lambert" if illum < 2 else "blinn-phong"
@@ -675,7 +817,7 @@ def _load_with_trimesh(path: Path, ext: str):
         # (+ 0.0 turns -0.0 into 0.0, so the two zeros weld too.)
         V, inv = np.unique(V + 0.0, axis=0, return_inverse=True)
         F = inv.reshape(-1)[F]
-    return [(V, F, N, None, path.stem, None)]
+    return [(V, F, N, None, path.stem, None, None)]
 
 
 def _ply_normals(mesh, n_vertices: int):

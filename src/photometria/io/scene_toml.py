@@ -56,7 +56,7 @@ def _field_names(cls, drop=()) -> tuple:
 CAMERA_KEYS = _field_names(Camera)
 RENDER_KEYS = _field_names(RenderSettings)
 AMBIENT_KEYS = _field_names(AmbientLight)
-MATERIAL_KEYS = _field_names(Material, drop=("name",))
+MATERIAL_KEYS = _field_names(Material, drop=("name", "kd_texture"))  # textures come from mesh files
 LIGHT_KEYS = {t: ("type",) + _field_names(cls) for t, cls in LIGHT_TYPES.items() if t != "area"}
 
 

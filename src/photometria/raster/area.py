@@ -126,8 +126,9 @@ def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area
 
 
 @njit(cache=True, parallel=True)
-def add_area_terms(pmat, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows, normalized, terms):
-    """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator."""
+def add_area_terms(pmat, ptex, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows, normalized, terms):
+    """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator
+    (``ptex`` (P, 3): the kd texture colour at each point, ones where untextured)."""
     P = I1.shape[0]
     A = I1.shape[1]
     for q in prange(P):
@@ -157,12 +158,13 @@ def add_area_terms(pmat, materials, area_lights, I1, S, occluded, wd, ws, n_samp
                 L = area_lights[a, A_RADIANCE + c]
                 E = L * I1[q, a] * rd
                 terms[q, 9 + c] += E
-                terms[q, 3 + c] += mat[M_KD + c] * INV_PI * E
+                terms[q, 3 + c] += mat[M_KD + c] * ptex[q, c] * INV_PI * E
                 terms[q, 6 + c] += mat[M_KS + c] * spec_factor * L * S[q, a] * rs
 
 
-def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, terms, normalized: bool, threads: int):
-    """Add every area light's contribution to the shading points' terms (in place)."""
+def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized: bool, threads: int):
+    """Add every area light's contribution to the shading points' terms (in place); ``ptex``
+    (P, 3) is the kd texture colour at each point (ones where untextured)."""
     st = cs.settings
     P, A = X.shape[0], cs.n_area_lights
     if P == 0 or A == 0:
@@ -187,4 +189,4 @@ def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, terms, normalized: bool
         active = tfar > 0
         if active.any():
             occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)
-    add_area_terms(pmat, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N, shadows, normalized, terms)
+    add_area_terms(pmat, ptex, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N, shadows, normalized, terms)

@@ -7,11 +7,11 @@ import numpy as np
 from ..shading.local import shade_points
 from ..shading.records import REFLECTION_CLASSIC, REFLECTION_NORMALIZED
 from .rasterize import rasterize
-from ..shading.records import AREA_COLS
+from ..shading.records import AREA_COLS, M_KD
 from .area import shade_area_lights
 from .resolve import AOV_CHANNELS, N_CHANNELS, resolve
 from .samples import pixel_sample_offsets
-from .shade import assign_points, fill_points
+from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility
 
 
@@ -37,6 +37,9 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     pmat = np.empty(n_points, dtype=np.int32)
     fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
                 cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
+    ptex = np.empty((n_points, 3))
+    point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
+                   cs.textures, cs.tex_info, ptex)
     tick("shading points")
 
     if st.shadows:
@@ -48,8 +51,8 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
     terms = np.empty((n_points, 12))
     if n_points:
-        shade_points(X, NS, V, pmat, cs.materials, cs.lights, vis, reflection, cs.ambient, terms)
-        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, terms, reflection == REFLECTION_NORMALIZED, threads)
+        shade_points(X, NS, V, pmat, ptex, cs.materials, cs.lights, vis, reflection, cs.ambient, terms)
+        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, reflection == REFLECTION_NORMALIZED, threads)
     tick("shade")
 
     rgb = np.empty((H, W, 3), dtype=np.float32)
@@ -57,8 +60,9 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     depth = np.empty((H, W), dtype=np.float32)
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
+    albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
     resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, cs.tri_shading,
-            cs.tri_material, cs.materials, cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
+            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
     tick("resolve")
     aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)} if want_aovs else {}
     aovs["depth"] = depth

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..shading.area import emitted_cosine_at
-from ..shading.records import A_RADIANCE, M_KD, SHADING_FLAT, SHADING_PHONG
+from ..shading.records import A_RADIANCE, SHADING_FLAT, SHADING_PHONG
 from .shade import gouraud_side
 
 # Indices of the resolve output channels; the renderer names them.
@@ -23,11 +23,13 @@ N_CHANNELS = 3 * len(AOV_CHANNELS)
 
 @njit(cache=True, parallel=True)
 def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, tri_shading,
-            tri_material, materials, tri_light, area_lights, eye, fwd, ortho, background, rgb, chans, depth,
+            albedo, tri_light, area_lights, eye, fwd, ortho, background, rgb, chans, depth,
             want_chans):
     """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, N_CHANNELS: the
     AOV_CHANNELS × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit,
-    +inf if none). An emitter seen from its emitting side adds its radiance (the ``emission`` AOV)."""
+    +inf if none). An emitter seen from its emitting side adds its radiance (the ``emission`` AOV).
+    ``albedo`` (P, 3) is each shading point's kd (textured): a Phong sample's own, a flat
+    triangle's, Gouraud's interpolated from the vertices like the colours."""
     H, W, S = g_tri.shape
     inv_s = 1.0 / S
     for j in prange(H):
@@ -55,12 +57,15 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F
                         acc[k] += terms[q, k]
                     for d in range(3):
                         acc[12 + d] += NS[q, d]
+                        acc[15 + d] += albedo[q, d]
                 else:
                     qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
                     qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]
                     qc = vert_point[c, gouraud_side(P, F, NG, t, 2, eye, fwd, ortho)]
                     for k in range(12):
                         acc[k] += b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
+                    for d in range(3):
+                        acc[15 + d] += b0 * albedo[qa, d] + b1 * albedo[qb, d] + b2 * albedo[qc, d]
                     n0 = b0 * NS[qa, 0] + b1 * NS[qb, 0] + b2 * NS[qc, 0]
                     n1 = b0 * NS[qa, 1] + b1 * NS[qb, 1] + b2 * NS[qc, 1]
                     n2 = b0 * NS[qa, 2] + b1 * NS[qb, 2] + b2 * NS[qc, 2]
@@ -69,9 +74,6 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F
                         acc[12] += n0 / ln
                         acc[13] += n1 / ln
                         acc[14] += n2 / ln
-                m = tri_material[t]
-                for d in range(3):
-                    acc[15 + d] += materials[m, M_KD + d]
                 x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
                 x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
                 x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]

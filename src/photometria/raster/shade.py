@@ -4,6 +4,7 @@
 * Gouraud — one point per vertex of a visible triangle (and per facing: a vertex of triangles
   that face the eye and of triangles that face away is lit with its normal and with the flipped one);
 * Phong — one point per visible pixel sample, with the interpolated, renormalized normal.
+A textured material's kd is multiplied by its texture at each point's (u, v) (``point_textures``).
 All points go through the same shadow-ray batch and the same ``shade_points`` call; ``resolve``
 then turns point terms into pixel values (direct for Phong, constant per triangle for flat,
 perspective-correct interpolation of vertex colours for Gouraud).
@@ -17,7 +18,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..shading.lights import light_arrival
-from ..shading.records import M_KD, SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG
+from ..shading.records import M_KD, M_KD_TEXTURE, SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG
+from ..shading.texture import sample_texture
 
 
 @njit(cache=True, inline="always")
@@ -143,3 +145,56 @@ def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_mat
             v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
             V[q, 0] = v0; V[q, 1] = v1; V[q, 2] = v2
             pmat[q] = vert_material[k]
+
+
+@njit(cache=True, parallel=True)
+def point_textures(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, F, UV, pmat, materials,
+                   textures, tex_info, ptex):
+    """ptex (P, 3): the kd texture colour at each shading point, (1, 1, 1) where its material has
+    no texture. The texture coordinates are those of the point's position: a Phong sample's
+    perspective-correct interpolated (u, v), a flat triangle's centroid (u, v), a Gouraud vertex's."""
+    ptex[:] = 1.0
+    if tex_info.shape[0] == 0:
+        return
+    H, W, S = g_tri.shape
+    for j in prange(H):
+        for i in range(W):
+            for s in range(S):
+                q = sample_point[j, i, s]
+                if q < 0:
+                    continue
+                tex = int(materials[pmat[q], M_KD_TEXTURE])
+                if tex < 0:
+                    continue
+                t = g_tri[j, i, s]
+                b1 = g_b1[j, i, s]
+                b2 = g_b2[j, i, s]
+                b0 = 1.0 - b1 - b2
+                a = F[t, 0]
+                b = F[t, 1]
+                c = F[t, 2]
+                u = b0 * UV[a, 0] + b1 * UV[b, 0] + b2 * UV[c, 0]
+                v = b0 * UV[a, 1] + b1 * UV[b, 1] + b2 * UV[c, 1]
+                r, g, bl = sample_texture(textures, tex_info, tex, u, v)
+                ptex[q, 0] = r; ptex[q, 1] = g; ptex[q, 2] = bl
+    for t in prange(F.shape[0]):
+        q = tri_point[t]
+        if q < 0:
+            continue
+        tex = int(materials[pmat[q], M_KD_TEXTURE])
+        if tex < 0:
+            continue
+        u = (UV[F[t, 0], 0] + UV[F[t, 1], 0] + UV[F[t, 2], 0]) / 3.0
+        v = (UV[F[t, 0], 1] + UV[F[t, 1], 1] + UV[F[t, 2], 1]) / 3.0
+        r, g, bl = sample_texture(textures, tex_info, tex, u, v)
+        ptex[q, 0] = r; ptex[q, 1] = g; ptex[q, 2] = bl
+    for k in prange(vert_point.shape[0]):
+        for side in range(2):
+            q = vert_point[k, side]
+            if q < 0:
+                continue
+            tex = int(materials[pmat[q], M_KD_TEXTURE])
+            if tex < 0:
+                continue
+            r, g, bl = sample_texture(textures, tex_info, tex, UV[k, 0], UV[k, 1])
+            ptex[q, 0] = r; ptex[q, 1] = g; ptex[q, 2] = bl

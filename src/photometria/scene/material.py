@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
+from ..errors import PhotometriaError
 from ._checks import boolean, choice, color, number
 
 MODELS = ("lambert", "phong", "blinn-phong")
@@ -17,6 +18,9 @@ class Material:
     ``model``: "lambert" | "phong" (Phong 1975) | "blinn-phong" (Blinn 1977). ``ka`` ambient
     (defaults to kd), ``kd`` diffuse, ``ks`` specular, ``p`` the Phong exponent (≥ 0).
     ``emission`` (nits) makes the object an area light; ``two_sided`` emits from both faces.
+    ``kd_texture`` (a :class:`photometria.shading.texture.Texture`, from a mesh file's
+    ``map_Kd`` or ``baseColorTexture``) multiplies kd at each point by the texture colour at its
+    texture coordinates; a ka equal to kd (its default) is multiplied by it too.
     """
 
     model: str = "lambert"
@@ -27,6 +31,7 @@ class Material:
     emission: Optional[tuple] = None
     two_sided: bool = False
     name: str = ""
+    kd_texture: Any = None
 
     def __post_init__(self):
         s = object.__setattr__
@@ -37,6 +42,11 @@ class Material:
         s(self, "p", number(self.p, "p", lo=0))
         s(self, "emission", None if self.emission is None else color(self.emission, "emission"))
         s(self, "two_sided", boolean(self.two_sided, "two_sided"))
+        if self.kd_texture is not None:
+            from ..shading.texture import Texture
+            if not isinstance(self.kd_texture, Texture):
+                raise PhotometriaError(f"kd_texture = {self.kd_texture!r} is not a Texture", "a Texture or None",
+                                       key="kd_texture")
 
     @property
     def is_emitter(self) -> bool:

@@ -35,7 +35,8 @@ class Object:
     ``shape`` takes its size keys in ``params`` (SPEC §6, e.g. ``{"radius": 1}``; lengths in metres).
     ``mesh`` is a path (relative paths are resolved against the scene file's folder).
     ``vertices`` (N×3, m) and ``faces`` (M×3 indices) build a mesh in code; ``vertex_normals``
-    (N×3) are optional. ``material`` is a :class:`Material`, the name of a scene material, or
+    (N×3) and ``uvs`` (N×2 texture coordinates, for a material with a ``kd_texture``; (0, 0) is
+    the top-left of the image) are optional. ``material`` is a :class:`Material`, the name of a scene material, or
     None (the mesh file's own materials, else the default material). ``translate`` (m),
     ``rotate`` (degrees about X, then Y, then Z) and ``scale`` (a number or 3 factors) place it.
     ``normals`` "face" | "vertex" | "auto", ``crease_angle`` (degrees), ``normal_weighting``
@@ -48,6 +49,7 @@ class Object:
     vertices: Any = None
     faces: Any = None
     vertex_normals: Any = None
+    uvs: Any = None
     material: Union[Material, str, None] = None
     translate: tuple = (0.0, 0.0, 0.0)
     rotate: tuple = (0.0, 0.0, 0.0)
@@ -96,6 +98,13 @@ class Object:
                 if vn.shape != v.shape:
                     raise PhotometriaError("vertex_normals must match vertices", "an N×3 array", key="vertex_normals")
                 s(self, "vertex_normals", vn)
+            if self.uvs is not None:
+                uv = np.asarray(self.uvs, dtype=np.float64)
+                if uv.shape != (v.shape[0], 2):
+                    raise PhotometriaError("uvs must have one (u, v) per vertex", "an N×2 array", key="uvs")
+                s(self, "uvs", uv)
+        elif self.uvs is not None:
+            raise PhotometriaError("uvs need vertices", "vertices = ..., faces = ..., uvs = ...", key="uvs")
         if isinstance(self.material, dict):
             s(self, "material", Material(**self.material))
         elif self.material is not None and not isinstance(self.material, (Material, str)):

@@ -13,22 +13,28 @@ from numba import njit, prange
 
 from .lights import light_arrival
 from .models import INV_PI, specular_lobe, specular_normalization
-from .records import M_KA, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT, REFLECTION_CLASSIC
+from .records import M_KA, M_KA_TEXTURED, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT, REFLECTION_CLASSIC
 
 
 @njit(cache=True)
-def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, lights, vis, reflection, ca, out):
+def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, tex, lights, vis, reflection, ca, out):
     """Radiance (nits) leaving x toward v, split into terms.
 
-    ``mat`` is a material record, ``lights`` the light records, ``vis[i]`` the visibility of light i
+    ``mat`` is a material record, ``tex`` (3 floats) the colour of its kd texture at x ((1, 1, 1)
+    where it has none): kd·tex is the diffuse coefficient, and ka·tex the ambient one where the
+    record's M_KA_TEXTURED is set. ``lights`` the light records, ``vis[i]`` the visibility of light i
     (1 lit, 0 shadowed), ``ca`` the ambient radiance. ``out`` (12 floats) receives
     ambient·3, diffuse·3, specular·3 and the illuminance Σ E_i·max(0, n·l_i) ·3.
     Classic: c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe. Normalized: f(l_i, v)·E_i·max(0, n·l_i).
     """
     for k in range(12):
         out[k] = 0.0
+    ka_tex = mat[M_KA_TEXTURED] > 0.0
     for c in range(3):
-        out[c] = mat[M_KA + c] * ca[c]
+        out[c] = mat[M_KA + c] * ca[c] * (tex[c] if ka_tex else 1.0)
+    kd0 = mat[M_KD] * tex[0]
+    kd1 = mat[M_KD + 1] * tex[1]
+    kd2 = mat[M_KD + 2] * tex[2]
     model = int(mat[M_MODEL])
     p = mat[M_P]
     has_specular = model != MODEL_LAMBERT
@@ -56,18 +62,19 @@ def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, lights, vis, reflection
         else:
             d = cos_l * INV_PI
             s = lobe * spec_norm * cos_l
-        out[3] += mat[M_KD] * e0 * d
-        out[4] += mat[M_KD + 1] * e1 * d
-        out[5] += mat[M_KD + 2] * e2 * d
+        out[3] += kd0 * e0 * d
+        out[4] += kd1 * e1 * d
+        out[5] += kd2 * e2 * d
         out[6] += mat[M_KS] * e0 * s
         out[7] += mat[M_KS + 1] * e1 * s
         out[8] += mat[M_KS + 2] * e2 * s
 
 
 @njit(cache=True, parallel=True)
-def shade_points(X, N, V, point_mat, materials, lights, vis, reflection, ca, terms):
+def shade_points(X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
     """shade_point for every row: X, N, V are (P, 3) positions, shading normals and view vectors,
+    ``point_tex`` (P, 3) the kd texture colour at each point (ones where untextured),
     ``vis`` (P, n_lights), ``terms`` (P, 12) the output."""
     for q in prange(X.shape[0]):
         shade_point(X[q, 0], X[q, 1], X[q, 2], N[q, 0], N[q, 1], N[q, 2], V[q, 0], V[q, 1], V[q, 2],
-                    materials[point_mat[q]], lights, vis[q], reflection, ca, terms[q])
+                    materials[point_mat[q]], point_tex[q], lights, vis[q], reflection, ca, terms[q])

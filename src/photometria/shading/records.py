@@ -43,7 +43,9 @@ M_KS = 7           # 7..9
 M_P = 10
 M_EMISSION = 11    # 11..13 (nits)
 M_TWO_SIDED = 14
-MATERIAL_COLS = 15
+M_KD_TEXTURE = 15  # index into tex_info of the texture that multiplies kd, −1 for none (shading/texture.py)
+M_KA_TEXTURED = 16 # 1: ka equals kd and follows its texture too; 0: ka is a plain colour
+MATERIAL_COLS = 17
 
 # Shading modes, per triangle.
 SHADING_FLAT = 0
