@@ -231,6 +231,7 @@ def test_flat_and_gouraud_shading_use_the_texture(tmp_path):
     assert g.min() >= corners.min() - 1e-5 and g.max() <= corners.max() + 1e-5
 
 
+@pytest.mark.filterwarnings("ignore:.*map_Kd options")
 def test_a_missing_map_kd_file_warns_and_draws_untextured(tmp_path):
     obj = quad_files(tmp_path, mtl_extra="Kd 0.3 0.6 0.9\n", texture="nowhere.png")
     with pytest.warns(PhotometriaWarning, match="nowhere.png"):
@@ -242,6 +243,7 @@ def test_a_missing_map_kd_file_warns_and_draws_untextured(tmp_path):
     assert np.allclose(image.aovs["albedo"][hit], [0.3, 0.6, 0.9], atol=1e-6)
 
 
+@pytest.mark.filterwarnings("ignore:.*map_Kd options")
 def test_an_unreadable_map_kd_file_is_an_error(tmp_path):
     obj = quad_files(tmp_path)
     (tmp_path / "checker.png").write_bytes(b"\x89PNG broken")
@@ -262,6 +264,26 @@ def test_obj_vertices_split_by_vt_and_kd_multiplies(tmp_path):
     # v flipped: vt (0, 1) is the top-left of the image.
     i = int(np.flatnonzero((part.vertices == [0, 1, 0]).all(axis=1))[0])
     assert np.allclose(part.uvs[i], [0, 0])
+
+
+@pytest.mark.parametrize("normals", ["auto", "vertex"])
+def test_texture_seams_do_not_split_computed_normals(tmp_path, normals):
+    # Two triangles folded by 20° along a shared edge whose corners have different vt on each side:
+    # the computed smooth normals are the same on both sides of the seam.
+    (tmp_path / "s.obj").write_text("mtllib s.mtl\nv 0 0 0\nv 0 1 0\nv -1 0 0\nv 0.94 0 -0.34\n"
+                                    "vt 0 0\nvt 0 1\nvt 1 0\nvt 0.5 0\nvt 0.5 1\nvt 1 1\nusemtl a\n"
+                                    "f 3/3 1/1 2/2\nf 1/4 4/6 2/5\n")
+    (tmp_path / "s.mtl").write_text("newmtl a\nmap_Kd t.png\n")
+    (tmp_path / "t.png").write_bytes(png_bytes(TEX8))
+    from photometria.geometry.build import build_object
+    scene = pm.Scene(camera=CAMERA, objects=[pm.Object(mesh=str(tmp_path / "s.obj"), normals=normals)])
+    (mesh,) = build_object(scene.objects[0], scene)
+    assert mesh.positions.shape[0] == 6 and mesh.uvs.shape == (6, 2)
+    for p in ([0, 0, 0], [0, 1, 0]):
+        at = np.flatnonzero(np.abs(mesh.positions - p).max(axis=1) < 1e-12)
+        assert len(at) == 2
+        assert np.allclose(mesh.normals[at[0]], mesh.normals[at[1]])
+        assert not np.allclose(mesh.uvs[at[0]], mesh.uvs[at[1]])
 
 
 # ------------------------------------------------------------------------- glTF

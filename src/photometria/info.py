@@ -79,6 +79,8 @@ def summarize(scene, name=None) -> str:
         spec = f", ks {_fmt(m.ks)}, p {m.p:g}" if m.model != "lambert" else ""
         if m.is_emitter:
             spec += f", emission {_fmt(m.emission)} nits" + (", two-sided" if m.two_sided else "")
+        if m.kd_texture is not None:
+            spec += f", kd texture {m.kd_texture.width}×{m.kd_texture.height}"
         label = m.name or ("(default)" if m == Material() else "(inline)")
         lines.append(f"  {label}: {m.model}, kd {_fmt(m.kd)}, ka {_fmt(m.ka)}{spec}")
     return "\n".join(lines)
