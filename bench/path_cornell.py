@@ -18,10 +18,6 @@ set one up), renders the ``mitsuba`` scene in the same run, back to back, llvm_a
 scalar_rgb, and its images are measured against the same reference. Without it the script prints
 the figures of shared/PEERS.md, labelled as such.
 
-``--omp-wait passive`` (the default) sets OMP_WAIT_POLICY=PASSIVE before numba starts its
-OpenMP threads, so that they sleep, instead of spinning, while Embree's threads run; ``default``
-leaves libgomp's spinning.
-
     python bench/path_cornell.py                                   # both scenes, photometria only
     python bench/path_cornell.py --mitsuba-python /tmp/mitsuba-peer/bin/python
 """
@@ -50,7 +46,6 @@ def parse():
     ap.add_argument("--max-depth", type=int, default=7, help="photometria's (Mitsuba's max_depth 8 = 7 here)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--omp-wait", choices=("passive", "default"), default="passive")
     ap.add_argument("--mitsuba-python", default=None, help="a Python with mitsuba installed")
     ap.add_argument("--mitsuba-variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
     ap.add_argument("--json", default=None, help="also write the results here")
@@ -125,9 +120,7 @@ def bench_photometria(name, scene, ref, args, render, np):
     from photometria.compile import compile_scene
     from photometria.trace.path import render_path
     from photometria.trace.rays import RayScene
-    import numba
     rows = []
-    numba.set_num_threads(args.threads)
     render(scene, spp=1, max_depth=args.max_depth, threads=args.threads)      # compile
     for spp in args.spp:
         st = scene.render.with_overrides(spp=spp, max_depth=args.max_depth, seed=0, threads=args.threads)
@@ -187,8 +180,6 @@ def show(rows):
 
 def main():
     args = parse()
-    if args.omp_wait == "passive":
-        os.environ["OMP_WAIT_POLICY"] = "PASSIVE"     # read when numba first starts its threads
     sys.path.insert(0, str(ROOT / "src"))
     import numpy as np
     import photometria as pm
@@ -206,8 +197,7 @@ def main():
         if name == "mitsuba" and args.mitsuba_python:
             rows += bench_mitsuba(ref, args, np)
     print(f"\n256×256, photometria max_depth {args.max_depth} (= Mitsuba max_depth {args.max_depth + 1}), "
-          f"{args.threads} threads, OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'unset')}, "
-          f"median of {args.repeat}; RMSE against {args.ref_spp} spp of photometria")
+          f"{args.threads} threads, median of {args.repeat}; RMSE against {args.ref_spp} spp of photometria")
     show(rows)
     if not args.mitsuba_python:
         print("\nMitsuba 3.9.1 not run here; shared/PEERS.md's figures for mi.cornell_box() on the 2-core "
