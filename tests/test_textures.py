@@ -355,3 +355,30 @@ def test_gltf_bad_wrap_mode_is_an_error(tmp_path):
     path = gltf_quad(tmp_path, wrap=(1234, 10497))
     with pytest.raises(PhotometriaError, match="wrap"):
         load_mesh(path)
+
+
+def test_path_tracer_uses_the_texture(tmp_path):
+    """At max_depth = 1 the path tracer's image is the raster renderer's normalized one within
+    Monte Carlo error; with a textured kd both must follow the texture (the mean over the quad
+    and the bright/dark texels)."""
+    with pytest.warns(PhotometriaWarning, match="map_Kd options"):
+        scene = quad_scene(quad_files(tmp_path), W=28, H=22)
+        raster = pm.render(scene, reflection="normalized")
+        path = pm.render(scene, renderer="path", spp=64, max_depth=1, seed=3)
+    hit = np.isfinite(raster.aovs["depth"])
+    # Interior pixels only: the path tracer samples the whole pixel square, so a pixel on the quad's
+    # outline is partly background there.
+    inside = hit.copy()
+    inside[1:-1, 1:-1] = (hit[1:-1, 1:-1] & hit[:-2, 1:-1] & hit[2:, 1:-1] & hit[1:-1, :-2] & hit[1:-1, 2:])
+    inside[[0, -1], :] = False
+    inside[:, [0, -1]] = False
+    # A directional light and a Lambertian quad: every path sample of a pixel sees the same light,
+    # so the only noise is the pixel-footprint jitter over the texture; compare means over the quad.
+    r = raster.rgb[inside].mean(axis=0)
+    p = path.rgb[inside].mean(axis=0)
+    np.testing.assert_allclose(p, r, rtol=0.02)
+    # And per pixel the path albedo (first-hit kd, averaged over the pixel) is the texture's
+    # average over the pixel: it must correlate strongly with the raster's centre lookup.
+    a = raster.aovs["albedo"][inside][:, 0]
+    b = path.aovs["albedo"][inside][:, 0]
+    assert np.corrcoef(a, b)[0, 1] > 0.9

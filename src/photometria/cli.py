@@ -97,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write OUT-stem.NAME.ext: ambient diffuse specular normal depth albedo illuminance")
     r.add_argument("--threads", type=_int("--threads"))
     r.add_argument("--ground", action="store_true", help="bare mesh: add a ground plane")
+    r.add_argument("--checkpoint", type=_float("--checkpoint"), metavar="SECONDS",
+                   help="path tracer: write the image so far every SECONDS (Ctrl-C also writes it)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
@@ -224,7 +226,12 @@ def cmd_render(args) -> int:
                         enabled=not args.quiet)
     t0 = time.monotonic()
     try:
-        image = render(scene, progress=progress, aovs=list(args.aov))
+        checkpoint = None
+        if args.checkpoint is not None:
+            if not (args.checkpoint > 0 and args.checkpoint < 1e9):
+                raise PhotometriaError(f"--checkpoint {args.checkpoint:g} is out of range", "a number of seconds > 0")
+            checkpoint = (args.checkpoint, lambda img, spp: img.save(out, aovs=args.aov))
+        image = render(scene, progress=progress, aovs=list(args.aov), checkpoint=checkpoint)
     except PhotometriaError as e:
         # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
         key = (e.key or "").removeprefix("render.")

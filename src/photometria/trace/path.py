@@ -50,7 +50,8 @@ from numba import njit
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.lights import light_arrival
 from ..shading.models import brdf_normalized_terms, specular_normalization
-from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from ..shading.texture import sample_texture
 from .rng import D_DIR, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
 from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
                        sample_mixture, to_world)
@@ -172,7 +173,7 @@ def _ray_triangle(o0, o1, o2, d0, d1, d2, P, F, t):
 @njit(cache=True, nogil=True)
 def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
                P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
-               light_cdf, light_sel, ambient, background, eps,
+               light_cdf, light_sel, ambient, background, eps, uvs, textures, tex_info,
                keys, beta, radiance, pdf_prev, aov_depth, aov_normal, aov_albedo,
                next_org, next_dir, cont, s_org, s_dir, s_tfar, s_val, s_ok):
     """Shade the hits of bounce k for the live paths ``idx`` (rays ``org``, ``dirs``; ``prim`` the
@@ -271,6 +272,15 @@ def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
         kd0 = materials[m, M_KD]
         kd1 = materials[m, M_KD + 1]
         kd2 = materials[m, M_KD + 2]
+        tex = int(materials[m, M_KD_TEXTURE])
+        if tex >= 0:
+            # A textured kd: the texture at the hit's UV times kd (the same lookup as the raster renderer).
+            tu = wa * uvs[a, 0] + u * uvs[b, 0] + v * uvs[c, 0]
+            tv = wa * uvs[a, 1] + u * uvs[b, 1] + v * uvs[c, 1]
+            t0, t1, t2 = sample_texture(textures, tex_info, tex, tu, tv)
+            kd0 *= t0
+            kd1 *= t1
+            kd2 *= t2
         ks0 = materials[m, M_KS]
         ks1 = materials[m, M_KS + 1]
         ks2 = materials[m, M_KS + 2]
@@ -570,7 +580,8 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     else:
         geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
                     np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
-    scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background, eps)
+    scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background, eps,
+                             np.ascontiguousarray(cs.uvs, dtype=np.float64), cs.textures, cs.tex_info)
 
     # Batches: whole images × several samples, or pixel chunks of one sample for huge images.
     if npix_total >= TARGET_PATHS:
