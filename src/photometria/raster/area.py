@@ -6,8 +6,9 @@ direct illumination and stochastic shadows"): with N stratified points y_k on th
     R = Σ_k w(y_k)·V(y_k) / Σ_k w(y_k),
 w the term's own integrand (so the ratio is weighted where the light matters). R is exactly 1
 where the light is wholly visible and 0 where it is wholly hidden, so noise can only appear inside
-penumbrae; ``area_samples`` (default 16) sets N. The stratified pattern is rotated per shading
-point by a hash (Cranley–Patterson), so the result is deterministic and independent of threads.
+penumbrae; ``area_samples`` sets N (default 64: at 16 penumbrae are visibly grainy, at 64 not).
+The stratified pattern is rotated per shading point by a hash (Cranley–Patterson), so the result
+is deterministic and independent of threads and of how the points are chunked.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, 
 
 @njit(cache=True, parallel=True)
 def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S, n_samples,
-                     normalized, eps, org, dirs, tfar, wd, ws):
+                     normalized, eps, q_offset, org, dirs, tfar, wd, ws):
     """N rays per (point, light) toward stratified points on the light, with the two ratio weights.
 
     Rays that cannot matter get tfar = 0 (Embree then reports them unoccluded) and zero weights.
@@ -76,8 +77,9 @@ def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area
         for a in range(A):
             base = (q * A + a) * n_samples
             active = I1[q, a] > 0.0 or S[q, a] > 0.0
-            r1 = hash_uniform(q, a, 1)
-            r2 = hash_uniform(q, a, 2)
+            qg = q + q_offset  # the point's index in the whole image, so chunking changes nothing
+            r1 = hash_uniform(qg, a, 1)
+            r2 = hash_uniform(qg, a, 2)
             for k in range(n_samples):
                 r = base + k
                 wd[r] = 0.0
@@ -91,11 +93,11 @@ def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area
                 if not active:
                     continue
                 if k < grid * grid:
-                    u1 = ((k % grid) + hash_uniform(q * n_samples + k, a, 3)) / grid
-                    u2 = ((k // grid) + hash_uniform(q * n_samples + k, a, 4)) / grid
+                    u1 = ((k % grid) + hash_uniform(qg * n_samples + k, a, 3)) / grid
+                    u2 = ((k // grid) + hash_uniform(qg * n_samples + k, a, 4)) / grid
                 else:
-                    u1 = hash_uniform(q * n_samples + k, a, 5)
-                    u2 = hash_uniform(q * n_samples + k, a, 6)
+                    u1 = hash_uniform(qg * n_samples + k, a, 5)
+                    u2 = hash_uniform(qg * n_samples + k, a, 6)
                 u1 = (u1 + r1) % 1.0
                 u2 = (u2 + r2) % 1.0
                 y0, y1, y2, m0, m1, m2, pdf = sample_area_light(area_lights[a], area_tris, area_tri_cdf, u1, u2)
@@ -163,8 +165,25 @@ def add_area_terms(pmat, ptex, materials, area_lights, I1, S, occluded, wd, ws, 
 
 
 def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized: bool, threads: int):
-    """Add every area light's contribution to the shading points' terms (in place); ``ptex``
-    (P, 3) is the kd texture colour at each point (ones where untextured)."""
+    """Add every area light's contribution to the shading points' terms (in place).
+
+    Points go in chunks so that the shadow-ray batch (points × lights × area_samples rays) stays
+    within ``CHUNK_RAYS`` rays of memory whatever the image size.
+    """
+    P, A = X.shape[0], cs.n_area_lights
+    if P == 0 or A == 0:
+        return
+    step = max(1, CHUNK_RAYS // (A * cs.settings.area_samples))
+    for q0 in range(0, P, step):
+        q1 = min(P, q0 + step)
+        _shade_area_chunk(cs, ray_scene, X[q0:q1], NS[q0:q1], NO[q0:q1], V[q0:q1], pmat[q0:q1], ptex[q0:q1],
+                          terms[q0:q1], normalized, threads, q0)
+
+
+CHUNK_RAYS = 1 << 22
+
+
+def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized, threads, q_offset):
     st = cs.settings
     P, A = X.shape[0], cs.n_area_lights
     if P == 0 or A == 0:
@@ -185,7 +204,7 @@ def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     occluded = np.zeros(n_rays, dtype=np.bool_)
     if shadows:
         area_shadow_rays(X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris, cs.area_tri_cdf, I1, S, N,
-                         normalized, 1e-5 * cs.extent, org, dirs, tfar, wd, ws)
+                         normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws)
         active = tfar > 0
         if active.any():
             occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)

@@ -43,7 +43,7 @@ class RenderSettings:
     threads: Optional[int] = None
     model: Optional[str] = None
     normals: Optional[str] = None
-    area_samples: int = 16
+    area_samples: int = 64
 
     def __post_init__(self):
         s = object.__setattr__
