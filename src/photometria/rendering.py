@@ -14,6 +14,8 @@ from .scene import Scene
 
 
 AOV_NAMES = ("ambient", "diffuse", "specular", "emission", "normal", "depth", "albedo", "illuminance")
+# The path tracer's AOVs: first-hit quantities (a path has no separate ambient/diffuse/specular).
+PATH_AOV_NAMES = ("normal", "depth", "albedo")
 
 
 def thread_count(requested) -> int:
