@@ -17,6 +17,7 @@ position, normals, colours — is interpolated from those later.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from numba import njit, prange
@@ -295,6 +296,21 @@ def rasterize_tiles(F, sx, sy, zc, ortho, n_tris, piece_tri, piece_x, piece_y, p
                         g_b2[j, i, s] = b2
 
 
+_SCRATCH = threading.local()
+
+
+def _gbuffer_arrays(H, W, S):
+    """The z-buffer's arrays, kept per thread between renders of the same size: refilling them
+    costs a memset, fresh ones cost page faults on every 4 KiB (most of a small scene's frame).
+    The G-buffer never leaves the renderer, so reuse is safe; b1, b2 are only read where tri ≥ 0."""
+    held = getattr(_SCRATCH, "arrays", None)
+    if held is None or held[0].shape != (H, W, S):
+        held = (np.empty((H, W, S), dtype=np.int32), np.zeros((H, W, S)), np.zeros((H, W, S)),
+                np.empty((H, W, S)))
+        _SCRATCH.arrays = held
+    return held
+
+
 class GBuffer:
     """Per pixel sample: ``tri`` (H, W, S) int32 (−1 where nothing is hit) and barycentrics b1, b2."""
 
@@ -316,12 +332,11 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray) -> GBuffer:
     sx_den = sy_den * aspect
     P, F = cs.positions, cs.faces
     nv, nt = P.shape[0], F.shape[0]
-    g_tri = np.full((H, W, S), -1, dtype=np.int32)
-    g_b1 = np.zeros((H, W, S))
-    g_b2 = np.zeros((H, W, S))
+    g_tri, g_b1, g_b2, g_key = _gbuffer_arrays(H, W, S)
+    g_tri.fill(-1)
     if nt == 0:
         return GBuffer(g_tri, g_b1, g_b2)
-    g_key = np.full((H, W, S), -np.inf)
+    g_key.fill(-np.inf)
     sx = np.empty(nv)
     sy = np.empty(nv)
     zc = np.empty(nv)

@@ -28,6 +28,13 @@ WEIGHTINGS = ("angle", "area", "uniform")
 SHADINGS = ("flat", "gouraud", "phong")
 
 
+def _frozen(a, dtype) -> np.ndarray:
+    """A read-only copy: an Object is immutable, arrays included, so what it builds can be cached."""
+    out = np.array(a, dtype=dtype, copy=True)
+    out.flags.writeable = False
+    return out
+
+
 @dataclass(frozen=True)
 class Object:
     """One thing in the scene: exactly one of ``shape``, ``mesh`` (a file) or ``vertices``+``faces``.
@@ -87,19 +94,19 @@ class Object:
         if self.mesh is not None and not isinstance(self.mesh, (str, Path)):
             raise PhotometriaError(f"mesh = {self.mesh!r} is not a file name", '"file.obj"', key="mesh")
         if self.vertices is not None:
-            v = np.asarray(self.vertices, dtype=np.float64)
-            f = np.asarray(self.faces if self.faces is not None else [], dtype=np.int64)
+            v = _frozen(self.vertices, np.float64)
+            f = _frozen(self.faces if self.faces is not None else [], np.int64)
             if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
                 raise PhotometriaError("vertices must be N×3 and faces M×3", "arrays of shape (N, 3) and (M, 3)", key="vertices")
             s(self, "vertices", v)
             s(self, "faces", f)
             if self.vertex_normals is not None:
-                vn = np.asarray(self.vertex_normals, dtype=np.float64)
+                vn = _frozen(self.vertex_normals, np.float64)
                 if vn.shape != v.shape:
                     raise PhotometriaError("vertex_normals must match vertices", "an N×3 array", key="vertex_normals")
                 s(self, "vertex_normals", vn)
             if self.uvs is not None:
-                uv = np.asarray(self.uvs, dtype=np.float64)
+                uv = _frozen(self.uvs, np.float64)
                 if uv.shape != (v.shape[0], 2):
                     raise PhotometriaError("uvs must have one (u, v) per vertex", "an N×2 array", key="uvs")
                 s(self, "uvs", uv)
