@@ -19,7 +19,7 @@ scalar_rgb, and its images are measured against the same reference. Without it t
 the figures of shared/PEERS.md, labelled as such.
 
     python bench/path_cornell.py                                   # both scenes, photometria only
-    python bench/path_cornell.py --mitsuba-python /tmp/mitsuba-peer/bin/python
+    python bench/path_cornell.py --mitsuba-python "$MITSUBA_ENV"/bin/python
 """
 
 from __future__ import annotations

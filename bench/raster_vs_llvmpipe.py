@@ -20,8 +20,8 @@ rasterizing are timed by wrapping them in the module that implements ``render``
 (``photometria.rendering``) for the duration of the run (the package's files are not changed),
 and again on their own. Usage (from the repository root, photometria's venv active):
 
-    python bench/raster_vs_llvmpipe.py --peer-python /tmp/peerenv/bin/python
-    PEER_PYTHON=/tmp/peerenv/bin/python python bench/raster_vs_llvmpipe.py --case 0 --repeats 3
+    python bench/raster_vs_llvmpipe.py --peer-python "$PEERENV"/bin/python
+    PEER_PYTHON="$PEERENV"/bin/python python bench/raster_vs_llvmpipe.py --case 0 --repeats 3
 
 Not part of the photometria package; see bench/README.md.
 """
@@ -72,7 +72,7 @@ RENDER_MODULE = _render_module()
 render = RENDER_MODULE.render
 
 STAGES = ("rasterize", "shading points", "shadows", "shade", "resolve")
-DEFAULT_PEER_ENVS = ("/tmp/peerenv", os.path.join(os.environ.get("TMPDIR", "/tmp"), "photometria-peer"))
+DEFAULT_PEER_ENVS = tuple(p for p in (os.environ.get("PEERENV"),) if p)  # the peer venv of bench/README.md
 
 
 # ---------------------------------------------------------------------------------------------
