@@ -373,7 +373,9 @@ def test_path_tracer_uses_the_texture(tmp_path):
     inside[[0, -1], :] = False
     inside[:, [0, -1]] = False
     # A directional light and a Lambertian quad: every path sample of a pixel sees the same light,
-    # so the only noise is the pixel-footprint jitter over the texture; compare means over the quad.
+    # so the only difference is where in the pixel the texture is read (the raster renderer at the
+    # centre, the path tracer over the square). Over the quad's interior those average out to well
+    # under 2%; an untextured kd of 1 would be off by the texture's mean, a factor of about 2.
     r = raster.rgb[inside].mean(axis=0)
     p = path.rgb[inside].mean(axis=0)
     np.testing.assert_allclose(p, r, rtol=0.02)
