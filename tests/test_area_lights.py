@@ -214,11 +214,13 @@ def _cases(seed, count):
 @pytest.mark.parametrize("model,p,normalized,tol", [
     ("phong", 1, False, 1e-4), ("phong", 8, True, 1e-4), ("phong", 20, False, 1e-4), ("phong", 20, True, 1e-4),
     ("phong", 12.5, True, 1e-3),          # non-integer exponent: quadrature, documented 0.1%
-    ("blinn-phong", 8, False, 1e-2), ("blinn-phong", 30, True, 1e-2),  # quadrature, documented 1%
+    # Blinn-Phong by quadrature: the issue asks 1%; the error budget is 0.1% (QUAD_TOL), plus the
+    # reference's 2e-5, so 2e-3 catches a quadrature that lost its accuracy.
+    ("blinn-phong", 8, False, 2e-3), ("blinn-phong", 30, True, 2e-3),
 ])
 def test_area_terms_match_brute_force(light, model, p, normalized, tol):
     rec, verts, tris = one_light(light)
-    sc = AE.make_scratch(64)
+    sc = AE.make_scratch(64, 4)
     code = MODEL_PHONG if model == "phong" else MODEL_BLINN_PHONG
     poly = verts
     for x, n, v in _cases(7, 3):
@@ -292,3 +294,24 @@ def test_emitting_object_lights_like_the_same_area_light():
     floor = b[..., 0] > 0
     assert floor.sum() > 200
     np.testing.assert_allclose(a[floor], b[floor], rtol=1e-9)
+
+
+@pytest.mark.parametrize("sides,model", [(110, None), (400, None), (20, "phong"), (20, "blinn-phong")])
+def test_many_sided_polygon_lights_render(sides, model):
+    """Polygons of any vertex count fit the work arrays (a 110-gon once overflowed them), and the
+    light's own black surface under a model override costs nothing and divides by nothing."""
+    ang = 2 * np.pi * np.arange(sides) / sides
+    verts = [(0.6 * math.cos(a), 2.0, -0.6 * math.sin(a)) for a in ang]  # clockwise from above: faces down
+    light = pm.AreaLight(shape="polygon", vertices=verts, intensity=2.0)
+    scene = pm.Scene(camera=pm.Camera(position=(0, 1, 5), look_at=(0, 0, 0)), lights=[light], objects=[FLOOR],
+                     render=pm.RenderSettings(width=24, height=18))
+    overrides = {"model": model} if model else {}
+    img = pm.render(scene, **overrides)
+    assert np.isfinite(img.rgb).all()
+    # Straight below the centre the inscribed N-gon gives about the circumscribing disk's
+    # πL·sin²α scaled by their area ratio N·sin(2π/N)/(2π); the area it lacks lies at the rim,
+    # where it counts a little less, hence 3e-3 (1.4e-3 measured at N = 20).
+    rec, verts_, tris = one_light(light)
+    I1 = AE.projected_solid_angle(verts_ - 0.0, len(verts_), 0.0, 1.0, 0.0)
+    disk = math.pi * 0.36 / (0.36 + 4.0) * sides * math.sin(2 * math.pi / sides) / (2 * math.pi)
+    assert I1 == pytest.approx(disk, rel=3e-3)

@@ -207,7 +207,7 @@ def cmd_render(args) -> int:
     from .image import aov_path
     from .io.images import check_writable
     from .progress import Progress
-    from .rendering import AOV_NAMES, PATH_AOV_NAMES, render
+    from .rendering import AOV_NAMES, PATH_AOV_NAMES, RASTER_AOV_NAMES, render
 
     overrides = _overrides(args)
     _check_flags(overrides)
@@ -226,11 +226,11 @@ def cmd_render(args) -> int:
                         enabled=not args.quiet)
     t0 = time.monotonic()
     try:
-        if scene.render.renderer == "path":
-            for name in args.aov:
-                if name not in PATH_AOV_NAMES:
-                    raise PhotometriaError(f"--aov {name} is not produced by the path renderer",
-                                           "one of " + ", ".join(PATH_AOV_NAMES))
+        produced = PATH_AOV_NAMES if scene.render.renderer == "path" else RASTER_AOV_NAMES
+        for name in args.aov:
+            if name not in produced:
+                raise PhotometriaError(f"--aov {name} is not produced by the {scene.render.renderer} renderer",
+                                       "one of " + ", ".join(produced))
         checkpoint = None
         if args.checkpoint is not None:
             if not (args.checkpoint > 0 and args.checkpoint < 1e9):

@@ -320,6 +320,18 @@ def _built(obj, scene, normals_override):
     return meshes
 
 
+def _face_normals(mesh) -> np.ndarray:
+    """Unit geometric normals (counter-clockwise) of a mesh's triangles, kept on the mesh."""
+    ng = getattr(mesh, "_face_normals", None)
+    if ng is None:
+        P, F = mesh.positions, mesh.faces
+        ng = np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])
+        length = np.sqrt(np.einsum("ij,ij->i", ng, ng))[:, None]
+        ng = np.ascontiguousarray(ng / np.where(length > 0, length, 1.0))
+        mesh._face_normals = ng
+    return ng
+
+
 def compile_scene(scene: Scene, settings) -> CompiledScene:
     """Build every object's triangles in world space and pack lights and materials."""
     shading_default = settings.shading
@@ -340,7 +352,7 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
                 raise e.located(file=scene.source, key_prefix=f"lights[{i + 1}]")
 
     materials, material_index, tri_material, tri_shading, tri_light = [], {}, [], [], []
-    positions, normals, faces, uvs = [], [], [], []
+    positions, normals, faces, uvs, face_normals = [], [], [], [], []
     offset = 0
     for mesh, shading in parts:
         tri_light.append(area.emitters_of(mesh))
@@ -353,35 +365,29 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
         normals.append(mesh.normals)
         mesh_uvs = getattr(mesh, "uvs", None)
         uvs.append(np.zeros((mesh.positions.shape[0], 2)) if mesh_uvs is None else mesh_uvs)
-        faces.append(mesh.faces.astype(np.int64) + offset)
+        faces.append(mesh.faces if offset == 0 else mesh.faces + np.int32(offset))
+        face_normals.append(_face_normals(mesh))
         tri_material.append(np.full(m, material_index[key], dtype=np.int32))
         tri_shading.append(np.full(m, R.SHADING_CODES[shading], dtype=np.int8))
         offset += mesh.positions.shape[0]
+        if offset >= 2**31:
+            raise PhotometriaError(f"the scene has {offset} vertices", "fewer than 2^31 vertices", file=scene.source)
 
-    if parts:
-        P = np.ascontiguousarray(np.concatenate(positions), dtype=np.float64)
-        N = np.ascontiguousarray(np.concatenate(normals), dtype=np.float64)
-        UV = np.ascontiguousarray(np.concatenate(uvs), dtype=np.float64)
-        F = np.ascontiguousarray(np.concatenate(faces), dtype=np.int32)
-        tm = np.concatenate(tri_material)
-        ts = np.concatenate(tri_shading)
-        tl = np.concatenate(tri_light).astype(np.int32)
-    else:
-        P = np.zeros((0, 3))
-        N = np.zeros((0, 3))
-        UV = np.zeros((0, 2))
-        F = np.zeros((0, 3), dtype=np.int32)
-        tm = np.zeros(0, dtype=np.int32)
-        ts = np.zeros(0, dtype=np.int8)
-        tl = np.zeros(0, dtype=np.int32)
-    if F.shape[0]:
-        e1 = P[F[:, 1]] - P[F[:, 0]]
-        e2 = P[F[:, 2]] - P[F[:, 0]]
-        ng = np.cross(e1, e2)
-        length = np.linalg.norm(ng, axis=1, keepdims=True)
-        ng = ng / np.where(length > 0, length, 1.0)
-    else:
-        ng = np.zeros((0, 3))
+    def joined(arrays, dtype, width):
+        if not arrays:
+            return np.zeros((0, width) if width else 0, dtype=dtype)
+        # One part (the common case of one big mesh): its arrays as they are, no copy.
+        out = arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+        return np.ascontiguousarray(out, dtype=dtype)
+
+    P = joined(positions, np.float64, 3)
+    N = joined(normals, np.float64, 3)
+    UV = joined(uvs, np.float64, 2)
+    F = joined(faces, np.int32, 3)
+    ng = joined(face_normals, np.float64, 3)
+    tm = joined(tri_material, np.int32, 0)
+    ts = joined(tri_shading, np.int8, 0)
+    tl = joined(tri_light, np.int32, 0)
 
     texture_list, texture_index, mat_rows = [], {}, []
     for m in materials:

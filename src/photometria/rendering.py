@@ -13,9 +13,11 @@ from .image import Image
 from .scene import Scene
 
 
-AOV_NAMES = ("ambient", "diffuse", "specular", "emission", "normal", "depth", "albedo", "illuminance")
-# The path tracer's AOVs: first-hit quantities (a path has no separate ambient/diffuse/specular).
-PATH_AOV_NAMES = ("normal", "depth", "albedo")
+# The path tracer's AOVs: first-hit quantities (a path has no separate ambient/diffuse/specular),
+# and the variance of each pixel's mean (nits², per channel), the Monte Carlo error squared.
+PATH_AOV_NAMES = ("normal", "depth", "albedo", "variance")
+RASTER_AOV_NAMES = ("ambient", "diffuse", "specular", "emission", "normal", "depth", "albedo", "illuminance")
+AOV_NAMES = tuple(dict.fromkeys(RASTER_AOV_NAMES + PATH_AOV_NAMES))
 
 
 def thread_count(requested) -> int:

@@ -21,28 +21,17 @@ from numba import njit, prange
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.area_exact import area_light_integrals, make_scratch
 from ..shading.models import INV_PI, specular_lobe, specular_normalization
-from ..shading.records import A_RADIANCE, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
-from .shadows import FAR
-
-
-@njit(cache=True, inline="always")
-def hash_uniform(a, b, c):
-    """A uniform number in [0, 1) from three integers (a 64-bit mix, SplitMix64's finalizer)."""
-    z = np.uint64(a) * np.uint64(0x9E3779B97F4A7C15) ^ np.uint64(b) * np.uint64(0xBF58476D1CE4E5B9) \
-        ^ np.uint64(c) * np.uint64(0x94D049BB133111EB)
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    z = z ^ (z >> np.uint64(31))
-    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+from ..shading.records import A_RADIANCE, A_VERT_COUNT, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from ..trace.rng import hash_uniform
 
 
 @njit(cache=True, parallel=True)
 def unshadowed_area_terms(X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, p_max,
-                          I1, S):
+                          max_vertices, I1, S):
     """I1[q, a], S[q, a]: the projected solid angle and specular integral of light a at point q."""
     n_chunks = min(X.shape[0], 64)
     for chunk in prange(n_chunks):
-        sc = make_scratch(p_max)
+        sc = make_scratch(p_max, max_vertices)
         for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
             _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S)
 
@@ -52,6 +41,12 @@ def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, 
     """One shading point's row of I1 and S (see unshadowed_area_terms)."""
     mat = materials[pmat[q]]
     model = int(mat[M_MODEL])
+    black = True
+    for c in range(3):
+        if mat[M_KD + c] != 0.0 or mat[M_KS + c] != 0.0:
+            black = False
+    if black:
+        return  # reflects nothing (an area light's own surface): I1 = S = 0 as initialized
     for a in range(area_lights.shape[0]):
         d, s = area_light_integrals(area_lights[a], area_vertices, area_tris, X[q, 0], X[q, 1], X[q, 2],
                                     NS[q, 0], NS[q, 1], NS[q, 2], V[q, 0], V[q, 1], V[q, 2],
@@ -191,8 +186,9 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     I1 = np.zeros((P, A))
     S = np.zeros((P, A))
     p_max = int(min(max(cs.materials[:, M_P].max(), 0.0), 4096.0)) if cs.materials.shape[0] else 0
+    max_vertices = int(cs.area_lights[:, A_VERT_COUNT].max())
     unshadowed_area_terms(X, NS, V, pmat, cs.materials, cs.area_lights, cs.area_vertices, cs.area_tris, normalized,
-                          p_max, I1, S)
+                          p_max, max_vertices, I1, S)
     N = st.area_samples
     shadows = st.shadows and ray_scene is not None
     n_rays = P * A * N if shadows else 1

@@ -61,8 +61,8 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
-    resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, cs.tri_shading,
-            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
+    resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, cs.tri_shading,
+            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
     tick("resolve")
     aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)} if want_aovs else {}
     aovs["depth"] = depth

@@ -21,9 +21,30 @@ AOV_CHANNELS = ("ambient", "diffuse", "specular", "illuminance", "normal", "albe
 N_CHANNELS = 3 * len(AOV_CHANNELS)
 
 
+@njit(cache=True, inline="always")
+def _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG, eye, fwd, ortho, acc):
+    """The distance along the camera ray to x; adds an emitter's radiance toward the eye into acc."""
+    d0 = x0 - eye[0]
+    d1 = x1 - eye[1]
+    d2 = x2 - eye[2]
+    if ortho:
+        dist = d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
+        w0 = -fwd[0]; w1 = -fwd[1]; w2 = -fwd[2]
+    else:
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        w0 = -d0 / dist; w1 = -d1 / dist; w2 = -d2 / dist
+    if has_emitters:
+        emitter = tri_light[t]
+        # One-sidedness by the triangle's own geometric normal (an emitting mesh has many).
+        if emitter >= 0 and emitted_cosine_at(area_lights[emitter], NG[t, 0], NG[t, 1], NG[t, 2], w0, w1, w2) > 0.0:
+            for d in range(3):
+                acc[18 + d] += area_lights[emitter, A_RADIANCE + d]
+    return dist
+
+
 @njit(cache=True, parallel=True)
-def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F, P, N, NG, tri_shading,
-            albedo, tri_light, area_lights, eye, fwd, ortho, background, rgb, chans, depth,
+def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, tri_shading,
+            albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
             want_chans):
     """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, N_CHANNELS: the
     AOV_CHANNELS × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit,
@@ -44,15 +65,30 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F
                 if t < 0:
                     miss += 1
                     continue
+                mode = tri_shading[t]
+                if mode == SHADING_PHONG:
+                    # The sample is its own shading point: everything, its position included, is
+                    # in the point arrays, read in order (no random reads of triangles, vertices).
+                    q = sample_point[j, i, s]
+                    for k in range(12):
+                        acc[k] += terms[q, k]
+                    for d in range(3):
+                        acc[12 + d] += NS[q, d]
+                        acc[15 + d] += albedo[q, d]
+                    x0 = X[q, 0]
+                    x1 = X[q, 1]
+                    x2 = X[q, 2]
+                    dsum += _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG,
+                                                   eye, fwd, ortho, acc)
+                    continue
                 b1 = g_b1[j, i, s]
                 b2 = g_b2[j, i, s]
                 b0 = 1.0 - b1 - b2
                 a = F[t, 0]
                 b = F[t, 1]
                 c = F[t, 2]
-                mode = tri_shading[t]
-                if mode == SHADING_PHONG or mode == SHADING_FLAT:
-                    q = sample_point[j, i, s] if mode == SHADING_PHONG else tri_point[t]
+                if mode == SHADING_FLAT:
+                    q = tri_point[t]
                     for k in range(12):
                         acc[k] += terms[q, k]
                     for d in range(3):
@@ -77,21 +113,8 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, F
                 x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
                 x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
                 x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
-                d0 = x0 - eye[0]
-                d1 = x1 - eye[1]
-                d2 = x2 - eye[2]
-                if ortho:
-                    dist = d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
-                    w0 = -fwd[0]; w1 = -fwd[1]; w2 = -fwd[2]
-                else:
-                    dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                    w0 = -d0 / dist; w1 = -d1 / dist; w2 = -d2 / dist
-                dsum += dist
-                emitter = tri_light[t]
-                # One-sidedness by the triangle's own geometric normal (an emitting mesh has many).
-                if emitter >= 0 and emitted_cosine_at(area_lights[emitter], NG[t, 0], NG[t, 1], NG[t, 2], w0, w1, w2) > 0.0:
-                    for d in range(3):
-                        acc[18 + d] += area_lights[emitter, A_RADIANCE + d]
+                dsum += _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG,
+                                               eye, fwd, ortho, acc)
             for d in range(3):
                 rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + acc[18 + d] + miss * background[d]) * inv_s
             hits = S - miss

@@ -17,7 +17,6 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..shading.lights import light_arrival
 from ..shading.records import M_KD, M_KD_TEXTURE, SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG
 from ..shading.texture import sample_texture
 

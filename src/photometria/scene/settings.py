@@ -56,7 +56,7 @@ class RenderSettings:
         s(self, "samples", integer(self.samples, "samples", lo=1, hi=1024))
         s(self, "spp", integer(self.spp, "spp", lo=1, hi=1 << 20))
         s(self, "max_depth", integer(self.max_depth, "max_depth", lo=0, hi=1024))
-        s(self, "seed", integer(self.seed, "seed", lo=0, hi=2**63 - 1))
+        s(self, "seed", integer(self.seed, "seed", lo=0, hi=1e15))  # the limit of every number (SPEC §9)
         s(self, "background", color(self.background, "background"))
         s(self, "exposure", number(self.exposure, "exposure", lo=-64, hi=64))
         s(self, "tonemap", choice(self.tonemap, "tonemap", TONEMAPS))

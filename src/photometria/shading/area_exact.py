@@ -35,7 +35,6 @@ from .records import (A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE, A_TWO_S
                       A_TRI_COUNT, A_TRI_START, A_VERT_START, AREA_DISK, AREA_MESH, MODEL_BLINN_PHONG,
                       MODEL_PHONG)
 
-MAX_POLY = 16          # vertices of a polygon after two clips (input ≤ MAX_POLY − 2)
 DISK_POLYGON = 96      # sides of the polygon that stands in for a disk in Arvo's (Phong) specular term
 DISK_POLYGON_QUAD = 32  # ... and in the quadrature (Blinn-Phong) one, where each side costs evaluations
 QUAD_TOL = 1e-3        # error budget, relative to the integral, for the adaptive quadrature
@@ -79,6 +78,9 @@ def _edge_frame(R, i, j):
     """Unit v_i, the unit s_i toward v_j in their plane, the angle Θ and the unit v_i × v_j."""
     la = math.sqrt(R[i, 0] ** 2 + R[i, 1] ** 2 + R[i, 2] ** 2)
     lb = math.sqrt(R[j, 0] ** 2 + R[j, 1] ** 2 + R[j, 2] ** 2)
+    if la == 0.0 or lb == 0.0:
+        # x on a vertex of the polygon: the edge subtends nothing there (sn = 0 skips it).
+        return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0
     a0 = R[i, 0] / la; a1 = R[i, 1] / la; a2 = R[i, 2] / la
     b0 = R[j, 0] / lb; b1 = R[j, 1] / lb; b2 = R[j, 2] / lb
     c0 = a1 * b2 - a2 * b1
@@ -265,6 +267,8 @@ def _triangle_rule(A, B, C, order_x, order_w, ln0, ln1, ln2, model, n0, n1, n2, 
             y1 = A[1] + s * (e11 + t * f1)
             y2 = A[2] + s * (e12 + t * f2)
             d2 = y0 * y0 + y1 * y1 + y2 * y2
+            if d2 == 0.0:
+                continue  # a node on x itself: the integrand's weight there is zero measure
             d = math.sqrt(d2)
             u0 = y0 / d; u1 = y1 / d; u2 = y2 / d
             jac = abs(ln0 * u0 + ln1 * u1 + ln2 * u2) / d2
@@ -412,11 +416,12 @@ def disk_projected_solid_angle(rec, x0, x1, x2, n0, n1, n2):
 
 @njit(cache=True)
 def emits_toward(rec, x0, x1, x2):
-    """True where x lies on a side of the light's plane that it emits toward."""
-    if rec[A_TWO_SIDED] != 0.0:
-        return True
+    """True where x lies on a side of the light's plane that it emits toward (never in the plane:
+    the light is edge-on there and sends nothing)."""
     side = ((x0 - rec[A_CENTER]) * rec[A_NORMAL] + (x1 - rec[A_CENTER + 1]) * rec[A_NORMAL + 1]
             + (x2 - rec[A_CENTER + 2]) * rec[A_NORMAL + 2])
+    if rec[A_TWO_SIDED] != 0.0:
+        return side != 0.0
     return side > 0.0
 
 
@@ -424,9 +429,10 @@ Scratch = namedtuple("Scratch", "buf buf2 buf3 moments stack depth tri")
 
 
 @njit(cache=True)
-def make_scratch(p_max):
-    """Per-thread work arrays for area_light_integrals (p_max: the largest integer exponent)."""
-    n = DISK_POLYGON + 8
+def make_scratch(p_max, max_vertices):
+    """Per-thread work arrays for area_light_integrals (p_max: the largest integer exponent;
+    max_vertices: the most vertices of any polygon light). Each clip adds at most one vertex."""
+    n = max(DISK_POLYGON, max_vertices) + 8
     return Scratch(np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, p_max + 4)),
                    np.empty((4 * QUAD_MAX_DEPTH + 8, 3, 3)), np.empty(4 * QUAD_MAX_DEPTH + 8, dtype=np.int64),
                    np.empty((3, 3)))
@@ -479,7 +485,7 @@ def area_light_integrals(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, 
         for t in range(start, start + int(rec[A_TRI_COUNT])):
             m0, m1, m2 = triangle_normal(area_tris, t)
             side = (x0 - area_tris[t, 0, 0]) * m0 + (x1 - area_tris[t, 0, 1]) * m1 + (x2 - area_tris[t, 0, 2]) * m2
-            if side <= 0.0 and rec[A_TWO_SIDED] == 0.0:
+            if side == 0.0 or (side < 0.0 and rec[A_TWO_SIDED] == 0.0):
                 continue
             for k in range(3):
                 buf[k, 0] = area_tris[t, k, 0] - x0

@@ -13,7 +13,7 @@ from numba import njit
 
 from .records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT,
                       L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE,
-                      LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT)
+                      LIGHT_DIRECTIONAL, LIGHT_SPOT)
 
 
 @njit(cache=True, inline="always")
@@ -76,9 +76,3 @@ def light_arrival(rec, x0, x1, x2):
     if kind == LIGHT_SPOT:
         k *= spot_factor(rec, lx, ly, lz)
     return lx, ly, lz, d, rec[L_RGB] * k, rec[L_RGB + 1] * k, rec[L_RGB + 2] * k
-
-
-@njit(cache=True)
-def is_punctual(rec):
-    kind = rec[L_TYPE]
-    return kind == LIGHT_POINT or kind == LIGHT_SPOT or kind == LIGHT_DIRECTIONAL

@@ -12,7 +12,7 @@ import math
 from numba import njit, prange
 
 from .lights import light_arrival
-from .models import INV_PI, specular_lobe, specular_normalization
+from .models import INV_PI, normalized_weights, specular_lobe, specular_normalization
 from .records import M_KA, M_KA_TEXTURED, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT, REFLECTION_CLASSIC
 
 
@@ -53,15 +53,16 @@ def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, tex, lights, vis, refle
         out[9] += e0 * cos_l
         out[10] += e1 * cos_l
         out[11] += e2 * cos_l
-        lobe = 0.0
-        if has_specular:
-            lobe = specular_lobe(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p)
         if reflection == REFLECTION_CLASSIC:
+            # c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe (the lecture's form: no cos on the lobe).
+            lobe = specular_lobe(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p) if has_specular else 0.0
             d = cos_l * INV_PI
             s = lobe * INV_PI
         else:
-            d = cos_l * INV_PI
-            s = lobe * spec_norm * cos_l
+            # f(l_i, v)·E_i·max(0, n·l_i) with f = kd·a + ks·b.
+            a, b = normalized_weights(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p, spec_norm)
+            d = a * cos_l
+            s = b * cos_l
         out[3] += kd0 * e0 * d
         out[4] += kd1 * e1 * d
         out[5] += kd2 * e2 * d

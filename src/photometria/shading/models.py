@@ -75,10 +75,21 @@ def brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, p, spec_norm, n0,
     """
     if n0 * l0 + n1 * l1 + n2 * l2 <= 0.0:
         return 0.0, 0.0, 0.0
-    s = 0.0
+    a, s = normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm)
+    return kd0 * a + ks0 * s, kd1 * a + ks1 * s, kd2 * a + ks2 * s
+
+
+@njit(cache=True, inline="always")
+def normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm):
+    """(a, b) with the normalized BRDF f = kd·a + ks·b per sr (SPEC §3): a = 1/π, b = spec_norm·lobe.
+
+    The one place the normalized BRDF is written; the raster renderer's shade_point and the path
+    tracer both use it. Assumes n·l > 0 (the callers check).
+    """
+    b = 0.0
     if model == MODEL_PHONG or model == MODEL_BLINN_PHONG:
-        s = spec_norm * specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
-    return kd0 * INV_PI + ks0 * s, kd1 * INV_PI + ks1 * s, kd2 * INV_PI + ks2 * s
+        b = spec_norm * specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
+    return INV_PI, b
 
 
 @njit(cache=True)

@@ -54,6 +54,14 @@ def path_key(seed, pixel, sample):
 
 
 @njit(cache=True, inline="always")
+def hash_uniform(a, b, c):
+    """A uniform number in [0, 1) from three non-negative integers (the raster renderer's
+    soft-shadow patterns: shading point, light, sample dimension)."""
+    k = mix64(np.uint64(a) * _GOLDEN + np.uint64(b) * _M1 + _GOLDEN)
+    return float(mix64(k ^ (np.uint64(c) * _M2)) >> _S11) * _INV_2_53
+
+
+@njit(cache=True, inline="always")
 def uniform(key, bounce, dim):
     """A uniform number in [0, 1) for dimension ``dim`` of bounce ``bounce`` of the path ``key``."""
     c = np.uint64(bounce * DIMS_PER_BOUNCE + dim + 1)
