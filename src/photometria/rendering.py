@@ -44,11 +44,10 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
     threads = thread_count(settings.threads)
     numba.set_num_threads(threads)
     cs = compile_scene(scene, settings)
-    from .trace.rays import RayScene
     # Embree is needed for every path-traced ray, but by the raster renderer only for shadows.
     needs_rays = settings.renderer == "path" or (
         settings.shadows and (cs.lights.shape[0] > 0 or cs.n_area_lights > 0))
-    ray_scene = RayScene(cs.positions, cs.faces) if cs.n_triangles and needs_rays else None
+    ray_scene = _ray_scene(cs) if cs.n_triangles and needs_rays else None
     if settings.renderer == "raster":
         from .raster.renderer import render_raster
         rgb, out_aovs = render_raster(cs, ray_scene, threads, progress, want_aovs=aovs != () and aovs != [])
@@ -65,6 +64,21 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
         out_aovs = {k: v for k, v in out_aovs.items() if k in wanted}
     return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in out_aovs.items()},
                  exposure=settings.exposure, tonemap=settings.tonemap)
+
+
+_LAST_RAY_SCENE = [None]  # (positions, faces, RayScene) of the last render
+
+
+def _ray_scene(cs):
+    """The Embree scene of the compiled triangles; the last one is kept while the very same arrays
+    come back (a scene rendered again reuses its cached geometry, so its BVH too)."""
+    from .trace.rays import RayScene
+    held = _LAST_RAY_SCENE[0]
+    if held is not None and held[0] is cs.positions and held[1] is cs.faces:
+        return held[2]
+    rs = RayScene(cs.positions, cs.faces)
+    _LAST_RAY_SCENE[0] = (cs.positions, cs.faces, rs)
+    return rs
 
 
 def _saturate(a: np.ndarray) -> np.ndarray:
