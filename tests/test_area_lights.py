@@ -249,7 +249,6 @@ def test_umbra_gets_only_ambient_and_far_floor_is_unshadowed():
     img = pm.render(_occluder_scene())
     free = pm.render(_occluder_scene(shadows=False))
     X = camera_hits_floor(_occluder_scene().camera, 48, 48)
-    r = np.hypot(X[..., 0], X[..., 2])
     diffuse, ambient = img.aovs["diffuse"][..., 0], img.aovs["ambient"][..., 0]
     # A floor point is in the umbra when every segment to the light (half-size 0.3, height 2)
     # crosses the blocker (half-size 0.4, height 1): |x|, |z| < 2·0.4 − 0.3 = 0.5.

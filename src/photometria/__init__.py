@@ -14,10 +14,11 @@ from .scene import (AmbientLight, AreaLight, Camera, DirectionalLight, Material,
                     RenderSettings, Scene, SpotLight)
 
 
-def load_scene(path):
-    """Read a scene: a ``.toml`` file (SPEC §6). Raises PhotometriaError on bad input."""
-    from .io.scene_toml import load_scene as _load
-    return _load(path)
+def load_scene(path, **options):
+    """Read a scene: a ``.toml`` file (SPEC §6), a glTF file with its cameras and lights, or a bare
+    mesh (``ground=True`` adds a floor). Raises PhotometriaError on bad input."""
+    from .io.load import load_any
+    return load_any(path, **options)
 
 
 def render(scene, **overrides):

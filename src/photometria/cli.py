@@ -15,10 +15,9 @@ import warnings
 from pathlib import Path
 
 from . import __version__
-from .errors import PhotometriaError, PhotometriaWarning, did_you_mean, warn
+from .errors import PhotometriaError, PhotometriaWarning, did_you_mean
+from .io.load import load_any
 
-MESH_SUFFIXES = (".obj", ".ply", ".stl")
-GLTF_SUFFIXES = (".gltf", ".glb")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -122,35 +121,6 @@ def _float(flag):
         except ValueError:
             raise argparse.ArgumentTypeError(f"{flag} {text!r} is not a number")
     return conv
-
-
-def load_any(path, ground=False, width=None, height=None):
-    """The scene a command-line SCENE names: TOML, glTF, a bare mesh, or the demo when None."""
-    from .demo import demo_scene
-    if path is None:
-        return demo_scene()
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if p.is_dir():
-        raise PhotometriaError("is a folder, not a scene file",
-                               "a .toml, .gltf, .glb, .obj, .ply or .stl file", file=p)
-    if suffix == ".toml":
-        from .io.scene_toml import load_scene
-        if ground:
-            warn("--ground applies to a bare mesh file only; ignored for a .toml scene")
-        return load_scene(p)
-    if suffix in GLTF_SUFFIXES or suffix in MESH_SUFFIXES:
-        if not p.exists():
-            raise PhotometriaError("no such file", "an existing scene or mesh file", file=p)
-        if suffix in GLTF_SUFFIXES:  # its cameras and lights (io/gltf.py)
-            from .io.gltf import load_gltf_scene
-            return load_gltf_scene(p, width=width, height=height, ground=ground)
-        from .io.bare_mesh import mesh_scene
-        return mesh_scene(p, ground=ground, width=width, height=height)
-    if not p.exists():
-        raise PhotometriaError("no such file", "an existing .toml, .gltf, .glb, .obj, .ply or .stl file", file=p)
-    raise PhotometriaError(f"unknown scene format {p.suffix or '(no extension)'!r}",
-                           ".toml, .gltf, .glb, .obj, .ply or .stl", file=p)
 
 
 _OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..shading.records import M_KD, M_KD_TEXTURE, SHADING_FLAT, SHADING_GOURAUD, SHADING_PHONG
+from ..shading.records import M_KD_TEXTURE, SHADING_FLAT, SHADING_PHONG
 from ..shading.texture import sample_texture
 
 

@@ -6,7 +6,6 @@ in nits (cd/m²). ``color`` is a linear RGB factor multiplying the intensity.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Optional, Union
 

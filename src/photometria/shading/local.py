@@ -7,7 +7,6 @@ or pixels). It writes the three terms separately so the renderer can output them
 
 from __future__ import annotations
 
-import math
 
 from numba import njit, prange
 
