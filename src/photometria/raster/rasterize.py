@@ -353,14 +353,21 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray) -> GBuffer:
     needs_clip = np.empty(nt, dtype=np.uint8)
     setup_triangles(F, sx, sy, zc, near, W, H, *bounds, tx0, tx1, ty0, ty1, needs_clip)
     clip_ids = np.nonzero(needs_clip)[0].astype(np.int32)
-    piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b = clip_near(
-        F, P, clip_ids, cam.eye, cam.forward, cam.right, cam.up, cam.orthographic, sx_den, sy_den, W, H, near)
+    if clip_ids.shape[0]:
+        piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b = clip_near(
+            F, P, clip_ids, cam.eye, cam.forward, cam.right, cam.up, cam.orthographic, sx_den, sy_den, W, H, near)
+    else:
+        # Nothing crosses the near plane (the usual case): no pieces, and no kernels to compile.
+        piece_tri = np.zeros(0, dtype=np.int32)
+        piece_x, piece_y, piece_w, piece_z = (np.zeros((0, 3)) for _ in range(4))
+        piece_b = np.zeros((0, 3, 3))
     npc = piece_tri.shape[0]
     ptx0 = np.empty(npc, dtype=np.int32)
     ptx1 = np.empty(npc, dtype=np.int32)
     pty0 = np.empty(npc, dtype=np.int32)
     pty1 = np.empty(npc, dtype=np.int32)
-    piece_tiles(piece_x, piece_y, W, H, *bounds, ptx0, ptx1, pty0, pty1)
+    if npc:
+        piece_tiles(piece_x, piece_y, W, H, *bounds, ptx0, ptx1, pty0, pty1)
     ntx = (W + TILE - 1) // TILE
     nty = (H + TILE - 1) // TILE
     offsets, items = bin_primitives(np.concatenate((tx0, ptx0)), np.concatenate((tx1, ptx1)),

@@ -37,9 +37,12 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     pmat = np.empty(n_points, dtype=np.int32)
     fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
                 cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
-    ptex = np.empty((n_points, 3))
-    point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
-                   cs.textures, cs.tex_info, ptex)
+    if any(m.kd_texture is not None for m in cs.material_list):
+        ptex = np.empty((n_points, 3))
+        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
+                       cs.textures, cs.tex_info, ptex)
+    else:
+        ptex = np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
     tick("shading points")
 
     if st.shadows:
