@@ -423,3 +423,13 @@ def test_asset_meshes():
     assert len(t.faces) == 6320 and t.normals is None
     (b,) = quiet_load(asset("meshes/bunny/bun_zipper_res4.ply"))
     assert len(b.faces) == 948
+
+
+def test_mtl_transparency_is_rendered_opaque_with_a_warning(tmp_path):
+    from photometria.errors import PhotometriaWarning
+    from photometria.io.meshes import parse_mtl
+    mtl = tmp_path / "m.mtl"
+    mtl.write_text("newmtl glass\nKd 0.2 0.3 0.4\nd 0.25\nnewmtl solid\nKd 1 1 1\nd 1\nTr 0\n")
+    with pytest.warns(PhotometriaWarning, match=r"m\.mtl:3: material 'glass' is partly transparent"):
+        mats = parse_mtl(mtl)
+    assert mats["glass"].kd == (0.2, 0.3, 0.4) and mats["solid"].kd == (1.0, 1.0, 1.0)

@@ -687,6 +687,13 @@ def parse_mtl(path) -> dict:
             fields[tag] = (tuple(vals), no)
         elif tag in ("ns", "illum"):
             fields[tag] = (_floats(toks[1:], 1, path, no, toks[0])[0], no)
+        elif tag in ("d", "tr"):
+            # Dissolve (opacity; Tr = 1 − d): photometria's surfaces are opaque, so say so once.
+            value = _floats(toks[1:], 1, path, no, toks[0])[0]
+            opacity = value if tag == "d" else 1.0 - value
+            if opacity < 1.0:
+                warn(f"{path}:{no}: material {entries[-1][0]!r} is partly transparent ({toks[0]} {value:g}); "
+                     "photometria renders it opaque")
         elif tag == "map_kd":
             tex = _map_kd(path, no, line, loaded)
             if tex is not None:
