@@ -314,3 +314,15 @@ def test_many_sided_polygon_lights_render(sides, model):
     I1 = AE.projected_solid_angle(verts_ - 0.0, len(verts_), 0.0, 1.0, 0.0)
     disk = math.pi * 0.36 / (0.36 + 4.0) * sides * math.sin(2 * math.pi / sides) / (2 * math.pi)
     assert I1 == pytest.approx(disk, rel=3e-3)
+
+
+def test_degenerate_emitter_triangles_emit_nothing_and_divide_by_nothing():
+    """A torus emitter of (almost) zero major radius has zero-area triangles (found by fuzzing):
+    they must neither emit nor raise, in either renderer."""
+    torus = pm.Object(shape="torus", params={"major_radius": 6e-96, "minor_radius": 0.1, "segments": 8},
+                      translate=(0, 0.5, 0), material=pm.Material(kd=0.3, emission=2.0, model="blinn-phong", p=50))
+    scene = pm.Scene(camera=pm.Camera(position=(0, 1, 3), look_at=(0, 0.3, 0)), objects=[FLOOR, torus],
+                     render=pm.RenderSettings(width=16, height=12))
+    for renderer in ("raster", "path"):
+        img = pm.render(scene, renderer=renderer, spp=4)
+        assert np.isfinite(img.rgb).all() and img.rgb.max() > 0

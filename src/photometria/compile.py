@@ -220,6 +220,9 @@ class AreaLightBuilder:
             e1 = _unit(np.cross(helper, n))
             e2 = np.cross(n, e1)
             c = np.asarray(light.center, dtype=np.float64)
+            if not math.pi * light.radius ** 2 > 0.0:
+                raise PhotometriaError(f"radius = {light.radius!r} is too small to have an area", "a radius > 1e-150",
+                                       key="radius")
             k = self._record(R.AREA_DISK, radiance, light.two_sided, n, c, math.pi * light.radius ** 2,
                              radius=light.radius, e1=e1, e2=e2)
             # Visibility geometry: a regular polygon with the disk's area, fanned from the centre.
@@ -272,6 +275,8 @@ class AreaLightBuilder:
         tris = mesh.positions[mesh.faces]
         vec = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
         area = 0.5 * float(np.linalg.norm(vec, axis=1).sum())
+        if not (area > 0.0 and math.isfinite(area)):
+            return np.full(m, -1, dtype=np.int32)  # too small to have an area in floating point: emits nothing
         k = self._record(R.AREA_MESH, np.asarray(mat.emission), mat.two_sided, np.zeros(3),
                          tris.reshape(-1, 3).mean(axis=0), area, tris=tris)
         return np.full(m, k, dtype=np.int32)

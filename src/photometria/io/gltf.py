@@ -280,7 +280,8 @@ class GltfDocument:
         ptr = f"/accessors/{index}"
         a = self.item("accessors", index)
         ctype = a.get("componentType")
-        if ctype not in COMPONENT_TYPES or isinstance(ctype, bool):
+        # Test the type first: a list or a table (unhashable) is as wrong as an unknown number.
+        if not isinstance(ctype, int) or isinstance(ctype, bool) or ctype not in COMPONENT_TYPES:
             raise self.error(f"{ptr}/componentType", f"= {_show(ctype)} is not a component type",
                              "one of 5120, 5121, 5122, 5123, 5125, 5126")
         kind = a.get("type")

@@ -50,7 +50,7 @@ def sample_area_light(rec, tris, tri_cdf, u1, u2):
         y0 = rec[A_CENTER] + r * (dx * rec[A_E1] + dy * rec[A_E2])
         y1 = rec[A_CENTER + 1] + r * (dx * rec[A_E1 + 1] + dy * rec[A_E2 + 1])
         y2 = rec[A_CENTER + 2] + r * (dx * rec[A_E1 + 2] + dy * rec[A_E2 + 2])
-        return y0, y1, y2, rec[A_NORMAL], rec[A_NORMAL + 1], rec[A_NORMAL + 2], 1.0 / area
+        return y0, y1, y2, rec[A_NORMAL], rec[A_NORMAL + 1], rec[A_NORMAL + 2], (1.0 / area if area > 0.0 else 0.0)
     start = int(rec[A_TRI_START])
     count = int(rec[A_TRI_COUNT])
     # Find the triangle: tri_cdf holds, per light, cumulative area fractions ending at 1.
@@ -75,7 +75,7 @@ def sample_area_light(rec, tris, tri_cdf, u1, u2):
         m0, m1, m2 = triangle_normal(tris, t)
     else:
         m0 = rec[A_NORMAL]; m1 = rec[A_NORMAL + 1]; m2 = rec[A_NORMAL + 2]
-    return y0, y1, y2, m0, m1, m2, 1.0 / area
+    return y0, y1, y2, m0, m1, m2, (1.0 / area if area > 0.0 else 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -87,6 +87,8 @@ def triangle_normal(tris, t):
     c1 = e2 * f0 - e0 * f2
     c2 = e0 * f1 - e1 * f0
     ln = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    if ln == 0.0:
+        return 0.0, 0.0, 0.0  # a degenerate triangle (underflowed area) emits nowhere
     return c0 / ln, c1 / ln, c2 / ln
 
 
