@@ -93,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--exposure", type=_float("--exposure"), help="EV, PNG only")
     r.add_argument("--tonemap", help='"clamp" | "reinhard" | "aces" (PNG only)')
     r.add_argument("--aov", action="append", default=[], metavar="NAME",
-                   help="also write OUT-stem.NAME.ext: ambient diffuse specular normal depth albedo illuminance")
+                   help="also write OUT-stem.NAME.ext: ambient diffuse specular emission normal depth albedo "
+                        "illuminance (raster); normal depth albedo variance (path)")
     r.add_argument("--threads", type=_int("--threads"))
     r.add_argument("--ground", action="store_true", help="bare mesh: add a ground plane")
     r.add_argument("--checkpoint", type=_float("--checkpoint"), metavar="SECONDS",
