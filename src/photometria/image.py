@@ -18,7 +18,7 @@ from .io.images import WRITERS, atomic_write_all, check_writable
 __all__ = ["Image", "srgb_encode", "srgb_decode", "tonemap", "to_srgb8", "aov_to_uint8",
            "aov_path", "TONEMAPS", "FORMATS"]
 
-TONEMAPS = ("clamp", "reinhard", "aces")
+from .scene.settings import TONEMAPS  # one list of tone maps, the [render] table's
 FORMATS = (".png", ".exr", ".pfm")
 
 # IEC 61966-2-1 constants: the linear segment ends at 0.0031308 linear = 0.04045 encoded.

@@ -127,6 +127,16 @@ class GltfDocument:
         self._walk = None
 
     # -- errors and checked values ------------------------------------------------------------
+    def data_uri(self, uri: str, pointer: str, example: str) -> bytes:
+        """The bytes of a base64 ``data:`` URI (buffers and images alike)."""
+        head, comma, payload = uri.partition(",")
+        if not comma or not head.endswith(";base64"):
+            raise self.error(pointer, "is a data URI that is not base64", example)
+        try:
+            return base64.b64decode(payload, validate=True)
+        except (binascii.Error, ValueError):
+            raise self.error(pointer, "holds invalid base64 data", "a valid base64 data URI") from None
+
     def error(self, pointer: str, message: str, expected: str) -> PhotometriaError:
         """The error at JSON pointer ``pointer``. A message about a value ("= 3 ...", "is ...")
         names the value's key in the message and its owner as the location: ``/nodes/0: mesh = 3
@@ -234,13 +244,7 @@ class GltfDocument:
         elif not isinstance(uri, str):
             raise self.error(f"{ptr}/uri", f"= {_show(uri)} is not a string", "a data: URI or a relative file name")
         elif uri.startswith("data:"):
-            head, comma, payload = uri.partition(",")
-            if not comma or not head.endswith(";base64"):
-                raise self.error(f"{ptr}/uri", "is a data URI that is not base64", "data:application/octet-stream;base64,...")
-            try:
-                data = base64.b64decode(payload, validate=True)
-            except (binascii.Error, ValueError):
-                raise self.error(f"{ptr}/uri", "holds invalid base64 data", "a valid base64 data URI") from None
+            data = self.data_uri(uri, f"{ptr}/uri", "data:application/octet-stream;base64,...")
         else:
             data = self._external(uri, f"{ptr}/uri", "buffer")
         if len(data) < length:
@@ -710,13 +714,7 @@ def _base_color_texture(d: GltfDocument, info, ptr: str):
         if not isinstance(uri, str):
             raise d.error(f"{iptr}/uri", f"= {_show(uri)} is not a string", "a data: URI or a relative file name")
         if uri.startswith("data:"):
-            head, comma, payload = uri.partition(",")
-            if not comma or not head.endswith(";base64"):
-                raise d.error(f"{iptr}/uri", "is a data URI that is not base64", "data:image/png;base64,...")
-            try:
-                data = base64.b64decode(payload, validate=True)
-            except (binascii.Error, ValueError):
-                raise d.error(f"{iptr}/uri", "holds invalid base64 data", "a valid base64 data URI") from None
+            data = d.data_uri(uri, f"{iptr}/uri", "data:image/png;base64,...")
         else:
             if "://" in uri or uri.startswith(("/", "\\")):
                 raise d.error(f"{iptr}/uri", f"= {_show(uri)} is not a relative file name",

@@ -289,6 +289,19 @@ def _floats(tokens, count: int, path, line: int, what: str) -> list[float]:
         raise PhotometriaError(f"cannot read {what} {' '.join(tokens[:count])!r}", "numbers", file=path, line=line) from None
 
 
+def _obj_index(i: int, count: int, token: str, what: str, so_far: str, path, no) -> int:
+    """A 0-based index from an OBJ one: OBJ counts from 1, and negative indices count back from
+    the last element read so far (``count`` of them)."""
+    if i > 0:
+        return i - 1
+    if i < 0:
+        if i + count < 0:
+            raise PhotometriaError(f"{what} {token} is out of range ({so_far})", f"indices 1..{count} or -1..-{count}",
+                                   file=path, line=no)
+        return i + count
+    raise PhotometriaError(f"{what} 0", "OBJ indices start at 1", file=path, line=no)
+
+
 def _parse_obj_slow(path: Path, text: str):
     """Line by line, for every OBJ (comments, continuations, odd tokens), with exact error lines."""
     v_rows, v_lines, vn_rows, vn_lines, vt_rows, vt_lines = [], [], [], [], [], []
@@ -328,38 +341,10 @@ def _parse_obj_slow(path: Path, text: str):
                 except ValueError:
                     raise PhotometriaError(f"cannot read face vertex {tok!r}", "v, v/vt, v//vn or v/vt/vn with integer indices",
                                            file=path, line=no) from None
-                # OBJ counts from 1; negative indices count back from the last vertex read so far.
-                if vi > 0:
-                    vi -= 1
-                elif vi < 0:
-                    vi += nv
-                    if vi < 0:
-                        raise PhotometriaError(f"face index {fields[0]} is out of range ({nv} vertices so far)",
-                                               f"indices 1..{nv} or -1..-{nv}", file=path, line=no)
-                else:
-                    raise PhotometriaError("face index 0", "OBJ indices start at 1", file=path, line=no)
-                if ni is None:
-                    ni = -1
-                elif ni > 0:
-                    ni -= 1
-                elif ni < 0:
-                    ni += nn
-                    if ni < 0:
-                        raise PhotometriaError(f"normal index {fields[2]} is out of range ({nn} normals so far)",
-                                               f"indices 1..{nn} or -1..-{nn}", file=path, line=no)
-                else:
-                    raise PhotometriaError("normal index 0", "OBJ indices start at 1", file=path, line=no)
-                if ti is None:
-                    ti = -1
-                elif ti > 0:
-                    ti -= 1
-                elif ti < 0:
-                    ti += nt
-                    if ti < 0:
-                        raise PhotometriaError(f"texture coordinate index {fields[1]} is out of range ({nt} so far)",
-                                               f"indices 1..{nt} or -1..-{nt}", file=path, line=no)
-                else:
-                    raise PhotometriaError("texture coordinate index 0", "OBJ indices start at 1", file=path, line=no)
+                vi = _obj_index(vi, nv, fields[0], "face index", f"{nv} vertices so far", path, no)
+                ni = -1 if ni is None else _obj_index(ni, nn, fields[2], "normal index", f"{nn} normals so far", path, no)
+                ti = -1 if ti is None else _obj_index(ti, nt, fields[1], "texture coordinate index", f"{nt} so far",
+                                                      path, no)
                 cv.append(vi)
                 cn.append(ni)
                 ct.append(ti)
