@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--spp", type=_int("--spp"), help="path tracer samples per pixel")
     r.add_argument("--max-depth", type=_int("--max-depth"), dest="max_depth")
     r.add_argument("--seed", type=_int("--seed"))
+    r.add_argument("--sample-offset", type=_int("--sample-offset"), dest="sample_offset",
+                   help="path tracer: render samples K .. K+spp-1 (a pass to merge)")
     r.add_argument("--samples", type=_int("--samples"), help="raster samples per pixel")
     r.add_argument("--no-shadows", action="store_true", dest="no_shadows")
     r.add_argument("--exposure", type=_float("--exposure"), help="EV, PNG only")
@@ -103,6 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+    from .passes import add_parser as add_merge_parser
+    add_merge_parser(sub)
     return p
 
 
@@ -125,7 +129,7 @@ def _float(flag):
 
 
 _OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",
-                  "max_depth", "seed", "samples", "exposure", "tonemap", "threads")
+                  "max_depth", "seed", "sample_offset", "samples", "exposure", "tonemap", "threads")
 
 
 def _overrides(args) -> dict:
@@ -257,6 +261,9 @@ def main(argv=None) -> int:
                 raise PhotometriaError("no command given", "render [SCENE], info [SCENE] or --version")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "merge":
+                from .passes import cmd_merge
+                return cmd_merge(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(f"photometria: error: {e}", file=sys.stderr)

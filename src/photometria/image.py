@@ -156,9 +156,12 @@ class Image:
       scene units, +inf where nothing is hit).
     - ``exposure`` (EV) and ``tonemap`` ("clamp", "reinhard" or "aces") shape PNG output and
       :meth:`to_uint8` only; the render settings give them (defaults 0 and "clamp").
+    - ``attributes``: name → int or str, written into the header of EXR outputs (a path-traced
+      pass's ``photometria:spp``, ``photometria:sample_offset``, ``photometria:seed``,
+      ``photometria:scene``; docs/passes.md).
     """
 
-    def __init__(self, rgb, aovs=None, *, exposure: float = 0.0, tonemap: str = "clamp"):
+    def __init__(self, rgb, aovs=None, *, exposure: float = 0.0, tonemap: str = "clamp", attributes=None):
         rgb = np.ascontiguousarray(rgb, dtype=np.float32)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
             raise PhotometriaError(f"image rgb has shape {rgb.shape}", "an H×W×3 array")
@@ -175,6 +178,7 @@ class Image:
             self.aovs[str(name)] = a
         self.exposure = exposure
         self.tonemap = tonemap
+        self.attributes = dict(attributes or {})
 
     @property
     def width(self) -> int:
@@ -249,7 +253,9 @@ class Image:
             if ext == ".png":
                 data = (to_srgb8(arr, method, exposure) if name == "rgb"
                         else aov_to_uint8(name, arr, method, exposure))
+                jobs.append((out, lambda tmp, data=data: WRITERS[ext](tmp, data)))
+            elif ext == ".exr":
+                jobs.append((out, lambda tmp, data=arr: WRITERS[ext](tmp, data, self.attributes)))
             else:
-                data = arr
-            jobs.append((out, lambda tmp, data=data: WRITERS[ext](tmp, data)))
+                jobs.append((out, lambda tmp, data=arr: WRITERS[ext](tmp, data)))
         return atomic_write_all(jobs)

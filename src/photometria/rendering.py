@@ -48,22 +48,28 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
     needs_rays = settings.renderer == "path" or (
         settings.shadows and (cs.lights.shape[0] > 0 or cs.n_area_lights > 0))
     ray_scene = _ray_scene(cs) if cs.n_triangles and needs_rays else None
+    attributes = None
     if settings.renderer == "raster":
         from .raster.renderer import render_raster
         rgb, out_aovs = render_raster(cs, ray_scene, threads, progress, want_aovs=aovs != () and aovs != [])
     else:
         from .trace.path import render_path
+        from .passes import pass_attributes, scene_hash
+        scene_id = scene_hash(cs)
         wrapped = None
         if checkpoint is not None:
             seconds, callback = checkpoint
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
-                Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap), spp_))
-        rgb, out_aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+                Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap,
+                      attributes=pass_attributes(cs, spp_, settings.sample_offset, scene_id)), spp_))
+        stats = {}
+        rgb, out_aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
+        attributes = pass_attributes(cs, stats["spp"], settings.sample_offset, scene_id)
     if aovs != "all":
         wanted = set(aovs)
         out_aovs = {k: v for k, v in out_aovs.items() if k in wanted}
     return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in out_aovs.items()},
-                 exposure=settings.exposure, tonemap=settings.tonemap)
+                 exposure=settings.exposure, tonemap=settings.tonemap, attributes=attributes)
 
 
 _LAST_RAY_SCENE = [None]  # (positions, faces, RayScene) of the last render

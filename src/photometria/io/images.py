@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import PhotometriaError
 
 __all__ = ["atomic_write", "atomic_write_all", "check_writable", "write_png", "write_exr",
-           "write_pfm", "read_png", "read_exr", "read_pfm", "WRITERS"]
+           "write_pfm", "read_png", "read_exr", "read_exr_attributes", "read_pfm", "WRITERS"]
 
 
 # --------------------------------------------------------------------------- atomic writing
@@ -159,7 +159,25 @@ def read_png(path) -> np.ndarray:
 
 # --------------------------------------------------------------------------- OpenEXR
 
-def _exr_raw(path, array) -> None:
+# Header attributes: EXR's int attribute is 32-bit and its string attribute holds anything, so
+# integers that fit are ints and larger ones (a 50-bit seed) are decimal strings.
+_INT32 = (-(1 << 31), (1 << 31) - 1)
+
+
+def _exr_attribute(name, value):
+    if not isinstance(name, str) or ":" not in name:
+        raise ValueError(f"EXR attribute {name!r}: expected a namespaced name such as 'photometria:spp'")
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"EXR attribute {name!r}: a bool has no EXR type")
+    if isinstance(value, (int, np.integer)):
+        value = int(value)
+        return value if _INT32[0] <= value <= _INT32[1] else str(value)
+    if isinstance(value, str):
+        return value
+    raise TypeError(f"EXR attribute {name!r}: expected an int or a str, got {type(value).__name__}")
+
+
+def _exr_raw(path, array, attributes=None) -> None:
     import OpenEXR
     a = _as_float_image(array, "write_exr")
     if a.ndim == 2:
@@ -168,24 +186,53 @@ def _exr_raw(path, array) -> None:
         channels = {c: np.ascontiguousarray(a[:, :, k]) for k, c in enumerate("RGB")}
     # ZIP is lossless and what most EXR tools default to; float32 channels keep radiance exact.
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    for name, value in (attributes or {}).items():
+        header[name] = _exr_attribute(name, value)
     try:
         OpenEXR.File(header, channels).write(str(path))
     except RuntimeError as err:  # the binding reports I/O failures as RuntimeError
         raise OSError(str(err)) from None
 
 
-def write_exr(path, array) -> Path:
-    """Write a float32 OpenEXR: H×W×3 → channels R, G, B; H×W → channel Y. Values unchanged."""
-    return atomic_write(path, lambda tmp: _exr_raw(tmp, array))
+def write_exr(path, array, attributes=None) -> Path:
+    """Write a float32 OpenEXR: H×W×3 → channels R, G, B; H×W → channel Y. Values unchanged.
+
+    ``attributes``: extra header attributes, name → int or str (names namespaced, e.g.
+    ``photometria:spp``; an int beyond 32 bits is stored as its decimal string).
+    """
+    return atomic_write(path, lambda tmp: _exr_raw(tmp, array, attributes))
 
 
-def read_exr(path) -> np.ndarray:
-    """Read an EXR written by :func:`write_exr`: float32 H×W×3 (R, G, B) or H×W (Y)."""
+def _open_exr(path):
     import OpenEXR
+    if not Path(path).is_file():
+        raise PhotometriaError("no such file", "an existing OpenEXR file", file=path)
     try:
-        f = OpenEXR.File(str(path), separate_channels=True)
-    except RuntimeError as err:
+        return OpenEXR.File(str(path), separate_channels=True)
+    except (RuntimeError, OSError) as err:
         raise PhotometriaError(f"cannot read EXR: {err}", "an OpenEXR file", file=path) from None
+
+
+def read_exr_attributes(path) -> dict:
+    """The header attributes of an EXR whose names have a namespace (``photometria:spp`` …), as
+    written by :func:`write_exr` (ints, and strings)."""
+    header = _open_exr(path).header()
+    return {k: v for k, v in header.items() if ":" in k}
+
+
+def read_exr(path, with_attributes: bool = False):
+    """Read an EXR written by :func:`write_exr`: float32 H×W×3 (R, G, B) or H×W (Y).
+
+    With ``with_attributes``, returns (array, attributes) (see :func:`read_exr_attributes`).
+    """
+    f = _open_exr(path)
+    if with_attributes:
+        attributes = {k: v for k, v in f.header().items() if ":" in k}
+        return _exr_pixels(f, path), attributes
+    return _exr_pixels(f, path)
+
+
+def _exr_pixels(f, path) -> np.ndarray:
     ch = f.channels()
     if all(c in ch for c in "RGB"):
         return np.stack([np.asarray(ch[c].pixels, dtype=np.float32) for c in "RGB"], axis=-1)

@@ -25,6 +25,8 @@ class RenderSettings:
     cores). ``model`` and ``normals`` (None: as the scene says) override every material's model
     and every object's normals, as the command-line flags do. ``area_samples`` is the raster
     renderer's soft-shadow quality: shadow rays per area light per shading point.
+    ``sample_offset`` K (path): the pass renders samples K … K + spp − 1 of every pixel, so that
+    passes of one scene and seed merge into the longer render (docs/passes.md).
     """
 
     width: int = 640
@@ -44,6 +46,7 @@ class RenderSettings:
     model: Optional[str] = None
     normals: Optional[str] = None
     area_samples: int = 64
+    sample_offset: int = 0
 
     def __post_init__(self):
         s = object.__setattr__
@@ -67,6 +70,7 @@ class RenderSettings:
         if self.normals is not None:
             s(self, "normals", choice(self.normals, "normals", NORMALS))
         s(self, "area_samples", integer(self.area_samples, "area_samples", lo=1, hi=4096))
+        s(self, "sample_offset", integer(self.sample_offset, "sample_offset", lo=0, hi=1 << 40))
 
     def with_overrides(self, **overrides) -> "RenderSettings":
         """A copy with the given keys replaced (None values are ignored); unknown keys are errors."""

@@ -539,143 +539,190 @@ def _image(sums, H, W):
     return rgb, aovs
 
 
-def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, strategy="mis", stats=None):
-    """Path-trace a compiled scene; returns (rgb float32 H×W×3 in nits, aovs dict).
+class PathAccumulator:
+    """Samples of a path-traced image, added a pass at a time (progressive rendering, passes).
 
-    AOVs, from the first surface hit and averaged over the samples: ``depth`` (distance along the
-    camera ray, mean over the samples that hit, +inf where none does), ``normal`` (world-space
-    shading normal, flipped toward the viewer; 0 where nothing is hit), ``albedo`` (kd), and
-    ``variance`` (per channel, the variance of the pixel's mean, nits²; its square root is the
-    standard error). There is no ambient/diffuse/specular split nor ``illuminance`` here.
+    ``PathAccumulator(cs, ray_scene, threads, sample_offset=0)`` holds per-pixel sums; ``add(spp)``
+    traces the next ``spp`` samples of every pixel (sample indices continue from
+    ``sample_offset + self.spp``), ``spp`` is how many are accumulated, and ``result()`` gives the
+    mean image (rgb float32 H×W×3 in nits) and the AOVs of ``render_path``. Sample j of pixel p
+    depends only on (seed, p, j), so ``add(16); add(48)`` gives the image of one ``add(64)``
+    (to rounding) and a pass with ``sample_offset = 16`` is the second part of it (docs/passes.md).
 
     ``threads`` worker threads each trace whole chunks of paths (numba kernels that release the
     GIL, and Embree, which does too); the image does not depend on their number.
+    """
+
+    def __init__(self, cs, ray_scene, threads: int, sample_offset: int = 0, strategy: str = "mis"):
+        st = cs.settings
+        self.cs = cs
+        self.ray_scene = ray_scene
+        self.threads = max(1, int(threads))
+        self.sample_offset = int(sample_offset)
+        self.strategy = STRATEGIES[strategy]
+        self.width, self.height = st.width, st.height
+        self.spp = 0
+        self.paths = 0
+        self.rays = 0
+        self.seconds = 0.0
+        cam = cs.camera
+        lights = np.ascontiguousarray(cs.lights, dtype=np.float64)
+        al = _Light(cs)
+        has_area = al.cdf.shape[0] > 0 and self.strategy != STRATEGY_BRDF
+        self._S = lights.shape[0] + (1 if has_area else 0)
+        eps = 1e-5 * cs.extent
+        self._seed = np.uint64(st.seed)
+        ambient = np.asarray(cs.ambient, dtype=np.float64)
+        background = np.asarray(st.background, dtype=np.float64)
+        self._cam = (cam, *(np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up)))
+        if cs.n_triangles:
+            geometry = (cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material, cs.tri_light,
+                        cs.materials if cs.materials.shape[0] else np.zeros((1, 15)))
+        else:
+            geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
+                        np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
+        self._scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background,
+                                       eps, np.ascontiguousarray(cs.uvs, dtype=np.float64), cs.textures, cs.tex_info)
+        n = self.width * self.height
+        self._sums = (np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
+                      np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
+        self._buffers = None   # (n_max, chunk, _Batch, workspaces), kept between passes of one size
+
+    def _layout(self, spp):
+        """Batches of ``add(spp)``: whole images × several samples, or pixel chunks of one sample
+        for huge images; at least 8 batches, so progress, checkpoints and Ctrl-C have something
+        to act on. Independent of the thread count (the sums' order is too)."""
+        npix_total = self.width * self.height
+        if npix_total >= TARGET_PATHS:
+            return TARGET_PATHS, 1
+        return npix_total, max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
+
+    def _workspaces(self, n_max):
+        chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * self.threads)))
+        if self._buffers is None or self._buffers[0] < n_max:
+            spaces = queue.SimpleQueue()
+            for _ in range(self.threads):
+                spaces.put(_Workspace(min(chunk, n_max), self._S))
+            self._buffers = (n_max, chunk, _Batch(n_max), spaces)
+        return self._buffers[1:]
+
+    def add(self, spp: int, progress=None, checkpoint=None) -> None:
+        """Trace ``spp`` more samples of every pixel and add them to the sums.
+
+        ``progress(stage, fraction)`` is called after every batch (fraction of this pass);
+        ``checkpoint = (seconds, callback)`` calls ``callback(rgb, aovs, spp_done)`` with the image
+        so far at most every ``seconds``. A KeyboardInterrupt stops the pass after the batches
+        finished so far (they stay in the sums) and propagates.
+        """
+        spp = int(spp)
+        if spp <= 0:
+            return
+        W, H = self.width, self.height
+        npix_total = W * H
+        npix, per_batch = self._layout(spp)
+        chunk, batch, spaces = self._workspaces(npix * per_batch)
+        cs, st = self.cs, self.cs.settings
+        cam, eye, fwd, right, up = self._cam
+        stop = threading.Event()
+        lock = threading.Lock()
+        counters = [0]
+
+        def trace_chunk(p0, m, pix0, np_chunk, s0):
+            ws = spaces.get()
+            try:
+                rays = _trace(ws, batch, p0, m, pix0, np_chunk, s0, W, H, self._seed, cam, eye, fwd, right, up,
+                              st.max_depth, self.strategy, self._S, self._scene_args, self.ray_scene, stop)
+                with lock:
+                    counters[0] += rays
+            finally:
+                spaces.put(ws)
+
+        pool = ThreadPoolExecutor(max_workers=self.threads) if self.threads > 1 else None
+
+        def run_all(tasks):
+            if pool is None:
+                for f, a in tasks:
+                    f(*a)
+                return
+            futures = [pool.submit(f, *a) for f, a in tasks]
+            try:
+                for fu in futures:
+                    fu.result()
+            except BaseException:
+                stop.set()               # the workers leave their chunks at the next bounce
+                for fu in futures:
+                    fu.cancel()
+                wait(futures)
+                raise
+
+        tick = progress or (lambda stage, fraction=None: None)
+        every, callback = checkpoint if checkpoint is not None else (None, None)
+        t_start = time.monotonic()
+        t_check = t_start
+        first = self.sample_offset + self.spp
+        try:
+            done = 0
+            while done < spp:
+                ns = min(per_batch, spp - done)
+                for pix0 in range(0, npix_total, npix):
+                    np_chunk = min(npix, npix_total - pix0)
+                    n = np_chunk * ns
+                    run_all([(trace_chunk, (p0, min(chunk, n - p0), pix0, np_chunk, first + done))
+                             for p0 in range(0, n, chunk)])
+                    if stop.is_set():
+                        raise KeyboardInterrupt
+                    # One kernel call: an interrupt never leaves a batch half added.
+                    accumulate(0, np_chunk, ns, np_chunk, pix0, batch.radiance, batch.depth, batch.normal,
+                               batch.albedo, *self._sums)
+                    self.paths += n
+                    tick("path tracing", (done * npix_total + (pix0 + np_chunk) * ns) / (spp * npix_total))
+                done += ns
+                self.spp = int(self._sums[0].min())
+                if callback is not None and done < spp and time.monotonic() - t_check >= every:
+                    callback(*self.result(), self.spp)
+                    t_check = time.monotonic()
+        finally:
+            if pool is not None:
+                pool.shutdown(wait=True, cancel_futures=True)
+            self.spp = int(self._sums[0].min())
+            self.rays += counters[0]
+            self.seconds += time.monotonic() - t_start
+
+    def result(self):
+        """The mean image so far: (rgb float32 H×W×3 in nits, aovs dict; see ``render_path``)."""
+        return _image(self._sums, self.height, self.width)
+
+
+def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, strategy="mis", stats=None):
+    """Path-trace a compiled scene; returns (rgb float32 H×W×3 in nits, aovs dict).
+
+    Renders samples ``sample_offset`` … ``sample_offset + spp − 1`` of the settings (a
+    ``PathAccumulator`` pass). AOVs, from the first surface hit and averaged over the samples:
+    ``depth`` (distance along the camera ray, mean over the samples that hit, +inf where none
+    does), ``normal`` (world-space shading normal, flipped toward the viewer; 0 where nothing is
+    hit), ``albedo`` (kd), and ``variance`` (per channel, the variance of the pixel's mean, nits²;
+    its square root is the standard error). There is no ambient/diffuse/specular split nor
+    ``illuminance`` here.
+
     ``progress(stage, fraction)`` is called after every batch. ``checkpoint = (seconds, callback)``
     calls ``callback(rgb, aovs, spp_done)`` with the image so far at most every ``seconds``.
     A KeyboardInterrupt (Ctrl-C) stops the render and returns the mean of the samples of the
     batches finished so far (it propagates if none has); ``stats["spp"]`` tells how many.
-    ``strategy`` "mis" | "light" | "brdf" picks how area lights are sampled (tests); ``stats`` (a
+    ``strategy`` "mis" | "light" | "brdf" picks how lights are sampled (tests); ``stats`` (a
     dict) receives ``spp``, ``interrupted``, ``paths``, ``rays`` and ``seconds``.
     """
-    st = cs.settings
-    W, H = st.width, st.height
-    spp = st.spp
-    cam = cs.camera
-    npix_total = W * H
-    strat = STRATEGIES[strategy]
-    lights = np.ascontiguousarray(cs.lights, dtype=np.float64)
-    al = _Light(cs)
-    n_punct = lights.shape[0]
-    has_area = al.cdf.shape[0] > 0 and strat != STRATEGY_BRDF
-    S = n_punct + (1 if has_area else 0)
-    eps = 1e-5 * cs.extent
-    seed = np.uint64(st.seed)
-    ambient = np.asarray(cs.ambient, dtype=np.float64)
-    background = np.asarray(st.background, dtype=np.float64)
-    eye, fwd, right, up = (np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up))
-
-    if cs.n_triangles:
-        geometry = (cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material, cs.tri_light,
-                    cs.materials if cs.materials.shape[0] else np.zeros((1, 15)))
-    else:
-        geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
-                    np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
-    scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background, eps,
-                             np.ascontiguousarray(cs.uvs, dtype=np.float64), cs.textures, cs.tex_info)
-
-    # Batches: whole images × several samples, or pixel chunks of one sample for huge images.
-    if npix_total >= TARGET_PATHS:
-        npix = TARGET_PATHS
-        per_batch = 1
-    else:
-        npix = npix_total
-        # At least 8 batches, so progress, checkpoints and Ctrl-C have something to act on.
-        per_batch = max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
-    n_max = npix * per_batch
-    threads = max(1, int(threads))
-    chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * threads)))
-
-    batch = _Batch(n_max)
-    spaces = queue.SimpleQueue()
-    for _ in range(threads):
-        spaces.put(_Workspace(min(chunk, n_max), S))
-    sums = (np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)), np.zeros((npix_total, 3)),
-            np.zeros(npix_total), np.zeros(npix_total, dtype=np.int64), np.zeros((npix_total, 3)),
-            np.zeros((npix_total, 3)))
-    stop = threading.Event()
-    counters = [0]  # rays, summed over the chunks (each adds its own at the end)
-    lock = threading.Lock()
-
-    def trace_chunk(p0, m, pix0, np_chunk, s0):
-        """Trace the batch's paths p0 … p0 + m − 1 to their ends (one worker, one workspace)."""
-        ws = spaces.get()
-        try:
-            rays = _trace(ws, batch, p0, m, pix0, np_chunk, s0, W, H, seed, cam, eye, fwd, right, up, st.max_depth,
-                          strat, S, scene_args, ray_scene, stop)
-            with lock:
-                counters[0] += rays
-        finally:
-            spaces.put(ws)
-
-    def sum_pixels(q0, q1, pix0, np_chunk, ns):
-        accumulate(q0, q1, ns, np_chunk, pix0, batch.radiance, batch.depth, batch.normal, batch.albedo, *sums)
-
-    pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 else None
-
-    def run_all(tasks):
-        """Run (function, args) tasks on the workers (in order on this thread when there is one)."""
-        if pool is None:
-            for f, a in tasks:
-                f(*a)
-            return
-        futures = [pool.submit(f, *a) for f, a in tasks]
-        try:
-            for fu in futures:
-                fu.result()
-        except BaseException:
-            stop.set()               # the workers leave their chunks at the next bounce
-            for fu in futures:
-                fu.cancel()
-            wait(futures)
-            raise
-
-    tick = progress or (lambda stage, fraction=None: None)
-    every, callback = checkpoint if checkpoint is not None else (None, None)
-    t_start = time.monotonic()
-    t_check = t_start
+    acc = PathAccumulator(cs, ray_scene, threads, sample_offset=cs.settings.sample_offset, strategy=strategy)
     interrupted = False
-    n_paths = 0
     try:
-        s0 = 0
-        while s0 < spp:
-            ns = min(per_batch, spp - s0)
-            for pix0 in range(0, npix_total, npix):
-                np_chunk = min(npix, npix_total - pix0)
-                n = np_chunk * ns
-                run_all([(trace_chunk, (p0, min(chunk, n - p0), pix0, np_chunk, s0)) for p0 in range(0, n, chunk)])
-                if stop.is_set():
-                    raise KeyboardInterrupt
-                step = -(-np_chunk // threads)
-                run_all([(sum_pixels, (q0, min(q0 + step, np_chunk), pix0, np_chunk, ns))
-                         for q0 in range(0, np_chunk, step)])
-                n_paths += n
-                tick("path tracing", (s0 * npix_total + (pix0 + np_chunk) * ns) / (spp * npix_total))
-            s0 += ns
-            if callback is not None and s0 < spp and time.monotonic() - t_check >= every:
-                callback(*_image(sums, H, W), s0)
-                t_check = time.monotonic()
+        acc.add(cs.settings.spp, progress=progress, checkpoint=checkpoint)
     except KeyboardInterrupt:
         # Keep what finished: whole batches only (a pixel's mean is over its own sample count).
-        if not sums[0].any():
+        if acc.spp == 0:
             raise
         interrupted = True
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
     if stats is not None:
-        stats.update(spp=int(sums[0].min()), interrupted=interrupted, paths=n_paths, rays=counters[0],
-                     seconds=time.monotonic() - t_start)
-    return _image(sums, H, W)
+        stats.update(spp=acc.spp, interrupted=interrupted, paths=acc.paths, rays=acc.rays, seconds=acc.seconds)
+    return acc.result()
 
 
 class _Batch:
