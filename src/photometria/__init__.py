@@ -31,9 +31,12 @@ def __getattr__(name):
     if name == "Image":
         from .image import Image
         return Image
+    if name == "Renderer":
+        from .session import Renderer
+        return Renderer
     raise AttributeError(name)
 
 
-__all__ = ["load_scene", "render", "Image", "Scene", "Camera", "AmbientLight", "AreaLight",
+__all__ = ["load_scene", "render", "Renderer", "Image", "Scene", "Camera", "AmbientLight", "AreaLight",
            "DirectionalLight", "PointLight", "SpotLight", "Material", "Object", "RenderSettings",
            "PhotometriaError", "PhotometriaWarning", "__version__"]

@@ -92,9 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-shadows", action="store_true", dest="no_shadows")
     r.add_argument("--exposure", type=_float("--exposure"), help="EV, PNG only")
     r.add_argument("--tonemap", help='"clamp" | "reinhard" | "aces" (PNG only)')
-    r.add_argument("--aov", action="append", default=[], metavar="NAME",
-                   help="also write OUT-stem.NAME.ext: ambient diffuse specular emission normal depth albedo "
-                        "illuminance (raster); normal depth albedo variance (path)")
+    r.add_argument("--aov", action="append", default=[], metavar="NAME", help=_aov_help())
+    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="values",
+                   help="set a scene value by its dotted path, in TOML syntax, e.g. --set materials.jade.p=40 "
+                        "--set lights.0.position=[1,2,3] (repeatable; after the file, before the other flags)")
     r.add_argument("--threads", type=_int("--threads"))
     r.add_argument("--ground", action="store_true", help="bare mesh: add a ground plane")
     r.add_argument("--checkpoint", type=_float("--checkpoint"), metavar="SECONDS",
@@ -104,6 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
     return p
+
+
+def _aov_help() -> str:
+    from .aovs import aovs_of
+    return ("also write OUT-stem.NAME.ext: " + " ".join(aovs_of("raster")) + " (raster); "
+            + " ".join(aovs_of("path")) + " (path)")
 
 
 def _int(flag):
@@ -174,40 +181,38 @@ def _output_path(args) -> Path:
 
 
 def cmd_render(args) -> int:
-    from .errors import one_of
     from .image import aov_path
     from .io.images import check_writable
     from .progress import Progress
-    from .rendering import AOV_NAMES, PATH_AOV_NAMES, RASTER_AOV_NAMES, render
+    from .aovs import check_aovs
+    from .rendering import render
+    from .scene.paths import parse_assignment
 
     overrides = _overrides(args)
     _check_flags(overrides)
+    values = dict(parse_assignment(text) for text in args.values)
     # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
     out = _output_path(args)
-    aovs = list(dict.fromkeys(args.aov))
-    for name in aovs:
-        one_of(name, AOV_NAMES, "aov", key="--aov")
+    aovs = list(check_aovs(args.aov, key="--aov"))
     check_writable(out)
     for name in aovs:
         check_writable(aov_path(out, name))
 
     scene = load_any(args.scene, ground=args.ground, width=args.width, height=args.height)
+    if values:
+        scene = scene.with_values(values)
     scene = scene.with_render(**overrides)
     progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
                         enabled=not args.quiet)
     t0 = time.monotonic()
     try:
-        produced = PATH_AOV_NAMES if scene.render.renderer == "path" else RASTER_AOV_NAMES
-        for name in args.aov:
-            if name not in produced:
-                raise PhotometriaError(f"--aov {name} is not produced by the {scene.render.renderer} renderer",
-                                       "one of " + ", ".join(produced))
+        check_aovs(aovs, scene.render.renderer, key="--aov")
         checkpoint = None
         if args.checkpoint is not None:
             if not (args.checkpoint > 0 and args.checkpoint < 1e9):
                 raise PhotometriaError(f"--checkpoint {args.checkpoint:g} is out of range", "a number of seconds > 0")
             checkpoint = (args.checkpoint, lambda img, spp: img.save(out, aovs=args.aov))
-        image = render(scene, progress=progress, aovs=list(args.aov), checkpoint=checkpoint)
+        image = render(scene, progress=progress, aovs=aovs, checkpoint=checkpoint)
     except PhotometriaError as e:
         # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
         key = (e.key or "").removeprefix("render.")

@@ -7,7 +7,6 @@ is vectorized; nothing per pixel or per triangle happens in Python.
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -259,14 +258,14 @@ class AreaLightBuilder:
         k = self._record(R.AREA_POLYGON, radiance, light.two_sided, n, c, 0.5 * twice_area, polygon=P, tris=tris)
         return _AreaMesh(P, faces, n, k)
 
-    def emitters_of(self, mesh) -> np.ndarray:
-        """The area light of each of the mesh's triangles (−1 where it does not emit)."""
-        m = mesh.faces.shape[0]
+    def light_of(self, mesh) -> int:
+        """The area light a part's triangles emit as (−1: none); records it the first time."""
         if isinstance(mesh, _AreaMesh):
-            return np.full(m, mesh.light_index, dtype=np.int32)
+            return mesh.light_index
         mat = mesh.material
         if not mat.is_emitter:
-            return np.full(m, -1, dtype=np.int32)
+            return -1
+        m = mesh.faces.shape[0]
         # One light for the whole part: its triangles are sampled by area, each emits along its
         # own geometric normal. The raster renderer's exact terms sum over every triangle.
         if m > MANY_EMITTING_TRIANGLES and self.warn_many:
@@ -276,10 +275,9 @@ class AreaLightBuilder:
         vec = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
         area = 0.5 * float(np.linalg.norm(vec, axis=1).sum())
         if not (area > 0.0 and math.isfinite(area)):
-            return np.full(m, -1, dtype=np.int32)  # too small to have an area in floating point: emits nothing
-        k = self._record(R.AREA_MESH, np.asarray(mat.emission), mat.two_sided, np.zeros(3),
-                         tris.reshape(-1, 3).mean(axis=0), area, tris=tris)
-        return np.full(m, k, dtype=np.int32)
+            return -1  # too small to have an area in floating point: emits nothing
+        return self._record(R.AREA_MESH, np.asarray(mat.emission), mat.two_sided, np.zeros(3),
+                            tris.reshape(-1, 3).mean(axis=0), area, tris=tris)
 
     def arrays(self) -> dict:
         return dict(
@@ -298,31 +296,95 @@ def pack_camera(scene: Scene) -> PackedCamera:
                         orthographic=cam.projection == "orthographic", half_height=cam.height / 2.0)
 
 
-# The last few objects' triangles, by object identity. Objects are immutable (their arrays are
-# read-only copies) and a mesh file is keyed by its modification time and size too, so a scene
-# rendered again (another shading mode, a benchmark's next frame) skips the geometry work, as a
-# GPU renderer keeps its vertex buffers between frames.
-_BUILT: "OrderedDict" = OrderedDict()
-_BUILT_SIZE = 16
+class BuildCache:
+    """What compiling a scene again can reuse, owned by a render session (docs/sessions.md).
+
+    Objects and Materials are immutable, so built triangles are kept by object identity (and a
+    mesh file's modification time and size), and the joined geometry arrays by the identity of
+    the parts they join. A change of material, light, ambient or camera therefore repacks a few
+    small records and reuses every geometry array, as a GPU renderer keeps its vertex buffers.
+    """
+
+    def __init__(self):
+        self.built: dict = {}      # object key -> (object, [TriangleMesh])
+        self.joined = None         # (key, arrays) of the last joined geometry
 
 
-def _built(obj, scene, normals_override):
+def _built(obj, scene, normals_override, cache: BuildCache):
     path = scene.resolve(obj.mesh) if obj.mesh is not None else None
     try:
         stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path is not None else None
     except OSError:
         stamp = None  # build_object reports the missing file
-    material = scene.material_of(obj)
-    key = (id(obj), normals_override, str(path), stamp, id(material))
-    hit = _BUILT.get(key)
-    if hit is not None and hit[0] is obj and hit[1] is material:
-        _BUILT.move_to_end(key)
-        return hit[2]
-    meshes = build_object(obj, scene, normals_override=normals_override)
-    _BUILT[key] = (obj, material, meshes)
-    while len(_BUILT) > _BUILT_SIZE:
-        _BUILT.popitem(last=False)
-    return meshes
+    chosen = scene.material_of(obj)
+    # The material only decides whether texture coordinates are kept; it is attached afresh below.
+    key = (id(obj), normals_override, str(path), stamp, None if chosen is None else chosen.kd_texture is not None)
+    hit = cache.built.get(key)
+    if hit is not None and hit[0] is obj:
+        meshes = hit[1]
+    else:
+        meshes = build_object(obj, scene, normals_override=normals_override)
+        cache.built[key] = (obj, meshes)
+    if chosen is None:
+        return meshes
+    return [m if m.material is chosen else _with_material(m, chosen) for m in meshes]
+
+
+def _with_material(mesh, material):
+    """The same triangles with another material (a texture needs the mesh's uvs)."""
+    from dataclasses import replace
+    if material.kd_texture is not None and mesh.uvs is None:
+        material = replace(material, kd_texture=None)
+    out = replace(mesh, material=material)
+    ng = getattr(mesh, "_face_normals", None)
+    if ng is not None:
+        out._face_normals = ng
+    return out
+
+
+def _material_slot(obj_index: int, obj, mesh):
+    """Which material a part uses, by name rather than by value, so that a changed material value
+    keeps the triangle → material numbering (and the joined arrays) as they are."""
+    if isinstance(obj.material, str):
+        return ("name", obj.material)
+    if obj.material is not None:
+        return ("inline", obj_index)
+    return ("file", id(mesh.material))
+
+
+def _join(parts, part_lights, slot_index, scene) -> dict:
+    """The geometry arrays of CompiledScene: every part's triangles joined, in part order."""
+    tri_material, tri_shading, tri_light = [], [], []
+    positions, normals, faces, uvs, face_normals = [], [], [], [], []
+    offset = 0
+    for (mesh, shading, slot), light in zip(parts, part_lights):
+        m = mesh.faces.shape[0]
+        tri_light.append(np.full(m, light, dtype=np.int32))
+        positions.append(mesh.positions)
+        normals.append(mesh.normals)
+        mesh_uvs = getattr(mesh, "uvs", None)
+        uvs.append(np.zeros((mesh.positions.shape[0], 2)) if mesh_uvs is None else mesh_uvs)
+        faces.append(mesh.faces if offset == 0 else mesh.faces + np.int32(offset))
+        face_normals.append(_face_normals(mesh))
+        tri_material.append(np.full(m, slot_index[slot], dtype=np.int32))
+        tri_shading.append(np.full(m, R.SHADING_CODES[shading], dtype=np.int8))
+        offset += mesh.positions.shape[0]
+        if offset >= 2**31:
+            raise PhotometriaError(f"the scene has {offset} vertices", "fewer than 2^31 vertices", file=scene.source)
+
+    def joined(arrays, dtype, width):
+        if not arrays:
+            return np.zeros((0, width) if width else 0, dtype=dtype)
+        # One part (the common case of one big mesh): its arrays as they are, no copy.
+        out = arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+        return np.ascontiguousarray(out, dtype=dtype)
+
+    P = joined(positions, np.float64, 3)
+    bounds = np.stack([P.min(axis=0), P.max(axis=0)]) if P.shape[0] else None
+    return dict(positions=P, normals=joined(normals, np.float64, 3), uvs=joined(uvs, np.float64, 2),
+                faces=joined(faces, np.int32, 3), face_normals=joined(face_normals, np.float64, 3),
+                tri_material=joined(tri_material, np.int32, 0), tri_shading=joined(tri_shading, np.int8, 0),
+                tri_light=joined(tri_light, np.int32, 0), bounds=bounds)
 
 
 def _face_normals(mesh) -> np.ndarray:
@@ -337,62 +399,53 @@ def _face_normals(mesh) -> np.ndarray:
     return ng
 
 
-def compile_scene(scene: Scene, settings) -> CompiledScene:
-    """Build every object's triangles in world space and pack lights and materials."""
+def compile_scene(scene: Scene, settings, cache: BuildCache | None = None) -> CompiledScene:
+    """Build every object's triangles in world space and pack lights and materials.
+
+    ``cache`` (a render session's :class:`BuildCache`) keeps built and joined geometry between
+    compiles; without one everything is built afresh.
+    """
+    cache = cache if cache is not None else BuildCache()
     shading_default = settings.shading
-    parts = []
+    parts = []  # (mesh, shading, material slot)
+    live = set()
     for i, obj in enumerate(scene.objects):
         try:
-            meshes = _built(obj, scene, settings.normals)
+            meshes = _built(obj, scene, settings.normals, cache)
         except PhotometriaError as e:
             raise e.located(file=scene.source, key_prefix=f"objects[{i + 1}]")
+        live.add(id(obj))
         for mesh in meshes:
-            parts.append((mesh, obj.shading or shading_default))
+            parts.append((mesh, obj.shading or shading_default, _material_slot(i, obj, mesh)))
+    # Objects no longer in the scene free their triangles.
+    for key in [k for k, (o, _) in cache.built.items() if id(o) not in live]:
+        del cache.built[key]
     area = AreaLightBuilder(warn_many=settings.renderer == "raster")
     for i, light in enumerate(scene.lights):
         if isinstance(light, AreaLight):
             try:
-                parts.append((area.add_light(light), shading_default))
+                parts.append((area.add_light(light), shading_default, ("area", i)))
             except PhotometriaError as e:
                 raise e.located(file=scene.source, key_prefix=f"lights[{i + 1}]")
 
-    materials, material_index, tri_material, tri_shading, tri_light = [], {}, [], [], []
-    positions, normals, faces, uvs, face_normals = [], [], [], [], []
-    offset = 0
-    for mesh, shading in parts:
-        tri_light.append(area.emitters_of(mesh))
-        key = id(mesh.material)
-        if key not in material_index:
-            material_index[key] = len(materials)
+    materials, slot_index = [], {}
+    for mesh, _, slot in parts:
+        if slot not in slot_index:
+            slot_index[slot] = len(materials)
             materials.append(mesh.material)
-        m = mesh.faces.shape[0]
-        positions.append(mesh.positions)
-        normals.append(mesh.normals)
-        mesh_uvs = getattr(mesh, "uvs", None)
-        uvs.append(np.zeros((mesh.positions.shape[0], 2)) if mesh_uvs is None else mesh_uvs)
-        faces.append(mesh.faces if offset == 0 else mesh.faces + np.int32(offset))
-        face_normals.append(_face_normals(mesh))
-        tri_material.append(np.full(m, material_index[key], dtype=np.int32))
-        tri_shading.append(np.full(m, R.SHADING_CODES[shading], dtype=np.int8))
-        offset += mesh.positions.shape[0]
-        if offset >= 2**31:
-            raise PhotometriaError(f"the scene has {offset} vertices", "fewer than 2^31 vertices", file=scene.source)
-
-    def joined(arrays, dtype, width):
-        if not arrays:
-            return np.zeros((0, width) if width else 0, dtype=dtype)
-        # One part (the common case of one big mesh): its arrays as they are, no copy.
-        out = arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
-        return np.ascontiguousarray(out, dtype=dtype)
-
-    P = joined(positions, np.float64, 3)
-    N = joined(normals, np.float64, 3)
-    UV = joined(uvs, np.float64, 2)
-    F = joined(faces, np.int32, 3)
-    ng = joined(face_normals, np.float64, 3)
-    tm = joined(tri_material, np.int32, 0)
-    ts = joined(tri_shading, np.int8, 0)
-    tl = joined(tri_light, np.int32, 0)
+    # Area-light records are made afresh every time (their radiance may have changed); the big
+    # joined arrays only when the parts, their shading, material slots or emitters changed.
+    part_lights = [area.light_of(mesh) for mesh, _, _ in parts]
+    key = tuple((tuple(mesh.positions.ravel()) if isinstance(mesh, _AreaMesh) else id(mesh.positions),
+                 shading, slot_index[slot], k) for (mesh, shading, slot), k in zip(parts, part_lights))
+    if cache.joined is not None and cache.joined[0] == key:
+        geometry = cache.joined[1]
+    else:
+        geometry = _join(parts, part_lights, slot_index, scene)
+        cache.joined = (key, geometry)
+    P = geometry["positions"]
+    bounds = geometry["bounds"]
+    geometry = {k: v for k, v in geometry.items() if k != "bounds"}
 
     texture_list, texture_index, mat_rows = [], {}, []
     for m in materials:
@@ -409,18 +462,17 @@ def compile_scene(scene: Scene, settings) -> CompiledScene:
 
     camera = pack_camera(scene)
     pts = [camera.eye[None, :]]
-    if P.shape[0]:
-        pts += [P.min(axis=0)[None, :], P.max(axis=0)[None, :]]
+    if bounds is not None:
+        pts.append(bounds)
     for l in scene.lights:
         if hasattr(l, "position"):
             pts.append(np.asarray(l.position)[None, :])
-    if area.vertices:
-        pts.append(np.concatenate(area.vertices))
+    area_arrays = area.arrays()
+    if area_arrays["area_vertices"].shape[0]:
+        pts.append(area_arrays["area_vertices"])
     pts = np.concatenate(pts)
     extent = float(max(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)), 1e-6))
 
-    return CompiledScene(positions=P, normals=N, faces=F, face_normals=np.ascontiguousarray(ng), tri_material=tm,
-                         tri_shading=ts, materials=np.ascontiguousarray(mat_rows),
-                         lights=np.ascontiguousarray(light_rows), ambient=ambient, camera=camera,
-                         settings=settings, material_list=materials, extent=extent, tri_light=tl,
-                         uvs=UV, textures=textures, tex_info=tex_info, **area.arrays())
+    return CompiledScene(materials=np.ascontiguousarray(mat_rows), lights=np.ascontiguousarray(light_rows),
+                         ambient=ambient, camera=camera, settings=settings, material_list=materials,
+                         extent=extent, textures=textures, tex_info=tex_info, **geometry, **area_arrays)

@@ -8,6 +8,7 @@ IEC 61966-2-1, rounded to 8 bits.
 from __future__ import annotations
 
 import io
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -148,31 +149,72 @@ def _check_output_values(name: str, a: np.ndarray) -> None:
                            "a renderer must never produce NaN or infinity")
 
 
+def _as_aov(name: str, a, hw) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[:, :, 0]
+    if a.shape[:2] != tuple(hw) or not (a.ndim == 2 or a.shape[2] == 3):
+        raise PhotometriaError(f"aov {name!r} has shape {a.shape}",
+                               f"{hw[0]}×{hw[1]}×3 or {hw[0]}×{hw[1]}", key="aov")
+    return a
+
+
+class AOVMap(Mapping):
+    """``Image.aovs``: name → float32 array. Holds the AOVs computed with the image, and computes
+    any other that its renderer makes on first access (``compute(name)``), so that an AOV costs
+    time only when somebody reads it (docs/aovs.md)."""
+
+    def __init__(self, hw, arrays=None, lazy_names=(), compute=None):
+        self._hw = tuple(hw)
+        self._arrays = {str(k): _as_aov(str(k), v, hw) for k, v in (arrays or {}).items()}
+        self._lazy = tuple(n for n in lazy_names if n not in self._arrays)
+        self._compute = compute
+
+    def __getitem__(self, name):
+        if name not in self._arrays:
+            if name not in self._lazy or self._compute is None:
+                raise KeyError(name)
+            self._arrays[name] = _as_aov(name, self._compute(name), self._hw)
+        return self._arrays[name]
+
+    def __iter__(self):
+        return iter(tuple(self._arrays) + tuple(n for n in self._lazy if n not in self._arrays))
+
+    def __len__(self):
+        return len(self._arrays) + sum(1 for n in self._lazy if n not in self._arrays)
+
+    def __contains__(self, name):
+        return name in self._arrays or name in self._lazy
+
+    def __setitem__(self, name, array):
+        self._arrays[str(name)] = _as_aov(str(name), array, self._hw)
+
+    @property
+    def computed(self) -> tuple:
+        """The names computed so far (no work is done to answer)."""
+        return tuple(self._arrays)
+
+    def __repr__(self):
+        return f"<AOVs computed: {', '.join(self._arrays) or 'none'}; on access: {', '.join(n for n in self._lazy if n not in self._arrays) or 'none'}>"
+
+
 class Image:
     """A rendered image: linear radiance plus its AOVs.
 
     - ``rgb``: float32 H×W×3, linear radiance in nits (cd/m²) per channel; row 0 is the top.
     - ``aovs``: name → float32 array, H×W×3 (``depth``: H×W, distance along the camera ray in
-      scene units, +inf where nothing is hit).
+      scene units, +inf where nothing is hit). AOVs not asked for when rendering are computed on
+      first access (:class:`AOVMap`).
     - ``exposure`` (EV) and ``tonemap`` ("clamp", "reinhard" or "aces") shape PNG output and
       :meth:`to_uint8` only; the render settings give them (defaults 0 and "clamp").
     """
 
-    def __init__(self, rgb, aovs=None, *, exposure: float = 0.0, tonemap: str = "clamp"):
+    def __init__(self, rgb, aovs=None, *, exposure: float = 0.0, tonemap: str = "clamp", lazy=None):
         rgb = np.ascontiguousarray(rgb, dtype=np.float32)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
             raise PhotometriaError(f"image rgb has shape {rgb.shape}", "an H×W×3 array")
         self.rgb = rgb
-        self.aovs: dict[str, np.ndarray] = {}
-        for name, a in (aovs or {}).items():
-            a = np.ascontiguousarray(a, dtype=np.float32)
-            if a.ndim == 3 and a.shape[2] == 1:
-                a = a[:, :, 0]
-            if a.shape[:2] != rgb.shape[:2] or not (a.ndim == 2 or a.shape[2] == 3):
-                raise PhotometriaError(f"aov {name!r} has shape {a.shape}",
-                                       f"{rgb.shape[0]}×{rgb.shape[1]}×3 or "
-                                       f"{rgb.shape[0]}×{rgb.shape[1]}", key="aov")
-            self.aovs[str(name)] = a
+        self.aovs = AOVMap(rgb.shape[:2], aovs, *(lazy or ((), None)))
         self.exposure = exposure
         self.tonemap = tonemap
 

@@ -15,9 +15,10 @@ from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility
 
 
-def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
-    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays; only
-    ``depth`` unless ``want_aovs``)."""
+def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), state=None):
+    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays: the names
+    in ``aovs``). ``state`` (a SimpleNamespace a render session owns) keeps reusable buffers."""
+    want_aovs = bool(set(aovs) - {"depth"})
     st = cs.settings
     W, H = st.width, st.height
     cam = cs.camera
@@ -67,6 +68,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, cs.tri_shading,
             np.ascontiguousarray(albedo), cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
     tick("resolve")
-    aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)} if want_aovs else {}
-    aovs["depth"] = depth
-    return rgb, aovs
+    out = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS) if name in aovs} if want_aovs else {}
+    if "depth" in aovs:
+        out["depth"] = depth
+    return rgb, out

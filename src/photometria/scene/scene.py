@@ -63,5 +63,11 @@ class Scene:
             p = Path(self.base_dir) / p
         return p
 
+    def with_values(self, values: dict) -> "Scene":
+        """A new, validated Scene with values set by dotted path (docs/parameters.md), e.g.
+        ``scene.with_values({"materials.jade.p": 40, "lights.0.position": [1, 2, 3]})``."""
+        from .paths import apply_values
+        return apply_values(self, values)
+
     def with_render(self, **overrides) -> "Scene":
         return replace(self, render=self.render.with_overrides(**overrides))

@@ -1,0 +1,206 @@
+"""Render sessions: ``photometria.Renderer`` keeps what a scene's frames share (docs/sessions.md).
+
+A session holds the current Scene (immutable; ``set`` makes a new one by dotted path), a
+:class:`~photometria.compile.BuildCache` of built and joined geometry, the Embree scene of the
+joined triangles, the raster renderer's reusable buffers and the path tracer's accumulated passes.
+A change of material, light, ambient or camera re-packs a few records and re-shades; geometry is
+rebuilt only when an object (or the normals policy) changes, and the BVH only when triangles do.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import threading
+import types
+
+import numba
+import numpy as np
+
+from .aovs import check_aovs
+from .compile import BuildCache, compile_scene
+from .errors import PhotometriaError
+from .image import Image
+from .scene import Scene
+from .scene.paths import apply_values
+
+__all__ = ["Renderer", "thread_count"]
+
+
+def thread_count(requested) -> int:
+    """Threads for a render: ``requested`` (None: every core), at most what numba was started with."""
+    available = numba.config.NUMBA_NUM_THREADS
+    n = requested or os.cpu_count() or 1
+    return max(1, min(int(n), available))
+
+
+def _saturate(a: np.ndarray) -> np.ndarray:
+    """Radiance beyond float32's range (inputs near the 1e15 limits multiplied together) saturates
+    at the largest float32 instead of becoming infinite (docs/errors.md: no infinity in an output)."""
+    if np.isinf(a).any():
+        a = np.minimum(a, np.finfo(np.float32).max)
+    return a
+
+
+class Renderer:
+    """A render session for one scene: ``r = Renderer(scene, width=320)``, then ``r.render()``,
+    ``r.set("materials.jade.p", 40)``, ``r.render()`` again, ``r.pick(x, y)``.
+
+    ``overrides`` are ``[render]`` keys, as for :func:`photometria.render`. Values set by path are
+    validated like a scene file's; a :class:`PhotometriaError` leaves the session as it was.
+    """
+
+    def __init__(self, scene: Scene, **overrides):
+        if not isinstance(scene, Scene):
+            raise PhotometriaError(f"Renderer() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
+        self._scene = scene.with_render(**overrides) if overrides else scene
+        self._build = BuildCache()
+        self._compiled = None          # (scene, CompiledScene) of the last compile
+        self._rays = None              # (positions, faces, RayScene)
+        self._raster_state = types.SimpleNamespace()
+        self._accumulator = None       # the path tracer's passes of the current scene
+        self._lock = threading.RLock()  # one frame at a time (a viewer renders from a worker thread)
+
+    # ----------------------------------------------------------------------------------------
+    @property
+    def scene(self) -> Scene:
+        """The scene as it is now, every ``set`` applied."""
+        return self._scene
+
+    @property
+    def settings(self):
+        """The render settings (``[render]`` keys) in force."""
+        return self._scene.render
+
+    @property
+    def spp_done(self) -> int:
+        """Samples per pixel accumulated by :meth:`render_pass` since the last change."""
+        return 0 if self._accumulator is None else int(self._accumulator.spp)
+
+    def set(self, path, value=None):
+        """Set values by dotted path: ``set("lights.0.intensity", 20)`` or ``set({PATH: VALUE, ...})``
+        (docs/parameters.md). All are applied, or none (a bad one raises PhotometriaError)."""
+        values = dict(path) if isinstance(path, dict) else {path: value}
+        with self._lock:
+            scene = apply_values(self._scene, values)
+            if scene is not self._scene:
+                self._scene = scene
+                self._accumulator = None
+        return self
+
+    def use_settings(self, settings):
+        """Render with these :class:`RenderSettings` from now on (what ``render(scene, **overrides)``
+        does with its overrides); a no-op when they are the ones in force."""
+        with self._lock:
+            if settings != self._scene.render:
+                self._scene = dataclasses.replace(self._scene, render=settings)
+                self._accumulator = None
+
+    def reset(self):
+        """Drop the accumulated path-traced passes (the next :meth:`render_pass` starts again)."""
+        with self._lock:
+            self._accumulator = None
+
+    # ----------------------------------------------------------------------------------------
+    def _prepare(self, settings=None):
+        """(settings, threads, CompiledScene, RayScene or None) for a frame of the current scene."""
+        settings = settings or self._scene.render
+        threads = thread_count(settings.threads)
+        numba.set_num_threads(threads)
+        held = self._compiled
+        if held is not None and held[0] is self._scene and held[1].settings == settings:
+            cs = held[1]
+        else:
+            cs = compile_scene(self._scene, settings, self._build)
+            self._compiled = (self._scene, cs)
+        needs_rays = settings.renderer == "path" or (
+            settings.shadows and (cs.lights.shape[0] > 0 or cs.n_area_lights > 0))
+        return settings, threads, cs, (self._ray_scene(cs) if cs.n_triangles and needs_rays else None)
+
+    def _ray_scene(self, cs):
+        """The Embree scene of the compiled triangles, kept while the same joined arrays come back."""
+        from .trace.rays import RayScene
+        held = self._rays
+        if held is not None and held[0] is cs.positions and held[1] is cs.faces:
+            return held[2]
+        rs = RayScene(cs.positions, cs.faces)
+        self._rays = (cs.positions, cs.faces, rs)
+        return rs
+
+    def _image(self, rgb, aovs, settings, names, lazy) -> Image:
+        out = {k: (v if k == "depth" else _saturate(v)) for k, v in aovs.items() if k in names}
+        return Image(_saturate(rgb), out, exposure=settings.exposure, tonemap=settings.tonemap, lazy=lazy)
+
+    def render(self, aovs=(), progress=None, checkpoint=None) -> Image:
+        """Render a frame of the current scene → :class:`Image`.
+
+        ``aovs``: AOV names to compute with it (docs/aovs.md); any other AOV the renderer makes is
+        computed on first access of ``Image.aovs[NAME]`` (a second frame of the same scene).
+        ``progress(stage, fraction)`` reports how far it is. ``checkpoint = (seconds, callback)``
+        (path tracer) calls ``callback(image, spp_done)`` at most every ``seconds``; Ctrl-C during a
+        path-traced render returns the image of the samples finished so far.
+        """
+        with self._lock:
+            settings = self._scene.render
+            names = check_aovs(aovs, settings.renderer)
+            scene = self._scene
+            rgb, out = self._frame(settings, names, progress, checkpoint)
+            return self._image(rgb, out, settings, names, self._lazy(scene, settings, names))
+
+    def _frame(self, settings, names, progress=None, checkpoint=None):
+        settings, threads, cs, ray_scene = self._prepare(settings)
+        if settings.renderer == "raster":
+            from .raster.renderer import render_raster
+            return render_raster(cs, ray_scene, threads, progress, aovs=frozenset(names), state=self._raster_state)
+        from .trace.path import render_path
+        wrapped = None
+        if checkpoint is not None:
+            seconds, callback = checkpoint
+            wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
+                self._image(rgb_, aovs_, settings, tuple(aovs_), None), spp_))
+        return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+
+    def _lazy(self, scene, settings, have):
+        """What ``Image.aovs`` computes on first access: the other AOVs of this very frame."""
+        from .aovs import aovs_of
+        missing = tuple(n for n in aovs_of(settings.renderer) if n not in have)
+
+        def compute(name):
+            with self._lock:
+                current = self._scene
+                self._scene = scene  # the frame the image came from, even if the session moved on
+                try:
+                    rgb, out = self._frame(settings, (name,))
+                finally:
+                    self._scene = current
+                return self._image(rgb, out, settings, (name,), None).aovs[name]
+
+        return (missing, compute) if missing else None
+
+    # ----------------------------------------------------------------------------------------
+    def render_pass(self, spp: int = 1) -> Image:
+        """Path tracer, progressively: render ``spp`` more samples per pixel, add them to the passes
+        so far and return the image of all of them (``spp_done`` says how many). Any ``set``
+        restarts the accumulation (docs/passes.md)."""
+        with self._lock:
+            settings = self._scene.render
+            if settings.renderer != "path":
+                raise PhotometriaError(f"render_pass() is for the path renderer, not {settings.renderer!r}",
+                                       'renderer = "path" (a raster frame is exact: use render())', key="renderer")
+            settings, threads, cs, ray_scene = self._prepare(settings)
+            from .trace.path import PathAccumulator
+            if self._accumulator is None:
+                self._accumulator = PathAccumulator(cs, ray_scene, threads, sample_offset=getattr(settings, "sample_offset", 0))
+            self._accumulator.add(int(spp))
+            rgb, out = self._accumulator.result()
+            return self._image(rgb, out, settings, tuple(out), None)
+
+    # ----------------------------------------------------------------------------------------
+    def pick(self, x: int, y: int) -> dict:
+        """Explain pixel (x, y) (column, row from the top left): the terms of the local model at the
+        pixel's centre sample, per light, summing to its radiance (docs/sessions.md)."""
+        from .explain import explain_pixel
+        with self._lock:
+            settings = dataclasses.replace(self._scene.render, samples=1, renderer="raster")
+            settings, threads, cs, ray_scene = self._prepare(settings)
+            return explain_pixel(cs, ray_scene, threads, int(x), int(y))
