@@ -191,3 +191,21 @@ def test_sample_offset_flag_is_checked(box, capsys):
     assert run("render", scene, "-o", d / "x.exr", "--sample-offset", -1, "-q") == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert "--sample-offset" in err and ERROR_LINE.match(err)
+
+
+def test_progressive_passes_of_a_session_equal_one_render_and_restart_on_a_change():
+    from photometria.rendering import render
+    scene = pm.load_scene(EXAMPLES / "cornell.toml").with_render(width=12, height=10, max_depth=3)
+    r = pm.Renderer(scene, threads=2)
+    r.render_pass(3)
+    img = r.render_pass(5)
+    assert r.spp_done == 8
+    assert np.array_equal(img.rgb, render(scene, spp=8, threads=1).rgb)
+    assert img.attributes["photometria:spp"] == 8 and img.attributes["photometria:sample_ranges"] == "0-8"
+    r.set("lights.0.intensity", 2.0)
+    assert r.spp_done == 0
+    img = r.render_pass(2)
+    assert r.spp_done == 2
+    brighter = render(scene.with_values({"lights.0.intensity": 2.0}), spp=2)
+    assert np.array_equal(img.rgb, brighter.rgb)
+    assert not np.array_equal(img.rgb, render(scene, spp=2).rgb)

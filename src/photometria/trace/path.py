@@ -587,6 +587,7 @@ class PathAccumulator:
         self._sums = (np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
                       np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
         self._buffers = None   # (n_max, chunk, _Batch, workspaces), kept between passes of one size
+        self._scene_id = None  # the scene hash, once asked for
 
     def _layout(self, spp):
         """Batches of ``add(spp)``: whole images × several samples, or pixel chunks of one sample
@@ -692,6 +693,14 @@ class PathAccumulator:
         """The mean image so far: (rgb float32 H×W×3 in nits, aovs dict; see ``render_path``)."""
         return _image(self._sums, self.height, self.width)
 
+    def attributes(self, spp=None) -> dict:
+        """The EXR header attributes of the samples so far (or of the first ``spp`` of them):
+        ``photometria:spp``, ``:sample_offset``, ``:seed``, ``:scene`` (docs/passes.md)."""
+        from ..passes import pass_attributes, scene_hash
+        if self._scene_id is None:
+            self._scene_id = scene_hash(self.cs)
+        return pass_attributes(self.cs, self.spp if spp is None else spp, self.sample_offset, self._scene_id)
+
 
 def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, strategy="mis", stats=None):
     """Path-trace a compiled scene; returns (rgb float32 H×W×3 in nits, aovs dict).
@@ -709,7 +718,8 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
     A KeyboardInterrupt (Ctrl-C) stops the render and returns the mean of the samples of the
     batches finished so far (it propagates if none has); ``stats["spp"]`` tells how many.
     ``strategy`` "mis" | "light" | "brdf" picks how lights are sampled (tests); ``stats`` (a
-    dict) receives ``spp``, ``interrupted``, ``paths``, ``rays`` and ``seconds``.
+    dict) receives ``spp``, ``interrupted``, ``paths``, ``rays``, ``seconds`` and ``attributes``
+    (the pass's EXR header attributes, ``PathAccumulator.attributes``).
     """
     acc = PathAccumulator(cs, ray_scene, threads, sample_offset=cs.settings.sample_offset, strategy=strategy)
     interrupted = False
@@ -721,7 +731,8 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
             raise
         interrupted = True
     if stats is not None:
-        stats.update(spp=acc.spp, interrupted=interrupted, paths=acc.paths, rays=acc.rays, seconds=acc.seconds)
+        stats.update(spp=acc.spp, interrupted=interrupted, paths=acc.paths, rays=acc.rays, seconds=acc.seconds,
+                     attributes=acc.attributes())
     return acc.result()
 
 
