@@ -4,13 +4,12 @@ Kajiya (1986) writes the radiance leaving x toward v as emission plus the reflec
 
     L(x → v) = L_e(x → v) + ∫ f(l, v) L(x ← l) max(0, n·l) dω_l,
 
-and estimates it by random walks. This one is a *wavefront* path tracer. A batch of paths (up to
-TARGET_PATHS: all pixels × a few samples) is cut into chunks; each worker thread takes a chunk
-and runs its bounces: one batched Embree closest-hit query for the chunk's live paths, one numba
-kernel that shades every hit (emission, next-event estimation, BRDF sampling, Russian roulette),
-one batched Embree occlusion query for the shadow rays, and one kernel that adds the unblocked
-ones and packs the paths that go on. Embree and the kernels (``nogil``) release the GIL, so the
-workers use every core without waiting for each other; no Python runs per ray.
+and estimates it by random walks. Each path is traced whole by one numba kernel call
+(``trace_paths``): camera ray, bounces, shadow rays, calling Embree's ``rtcIntersect1`` and
+``rtcOccluded1`` from inside the kernel (``embree``), so no Python and no array round trip
+runs per bounce. A batch of paths (up to TARGET_PATHS: all pixels × a few samples) is cut into
+chunks that worker threads trace; the kernels (``nogil``) and Embree release the GIL, so the
+workers use every core without waiting for each other.
 
 Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
 * emission L_e of an emitter hit by a BRDF-sampled ray, weighted by the power heuristic against
@@ -39,7 +38,6 @@ image does not depend on the thread count nor on how the work is cut into batche
 from __future__ import annotations
 
 import math
-import queue
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
@@ -52,6 +50,7 @@ from ..shading.lights import light_arrival
 from ..shading.models import brdf_normalized_terms, specular_normalization
 from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
 from ..shading.texture import sample_texture
+from .embree import closest_hit, occluded, ray_buffer
 from .rng import D_DIR, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
 from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
                        sample_mixture, to_world)
@@ -60,7 +59,7 @@ FAR = 1e30             # tfar of rays that may go to infinity (float32-safe)
 ROULETTE_START = 2     # the first vertex at which Russian roulette may end a path (after its first reflection)
 ROULETTE_MAX = 0.95    # the largest survival probability (bounds the path length)
 TARGET_PATHS = 1 << 18  # paths per batch (a batch's paths are summed into the image together)
-CHUNK_PATHS = 1 << 14   # the least paths a worker traces at once (Embree's per-call cost is amortized)
+CHUNK_PATHS = 1 << 12   # the least paths a worker traces at once
 _CHUNK_DIV = 4          # chunks per worker and batch (at least): the work balances between the threads
 
 # Strategies for the area lights (tests use the last two to check that each alone is unbiased).
@@ -71,52 +70,7 @@ STRATEGIES = {"mis": STRATEGY_MIS, "light": STRATEGY_LIGHT, "brdf": STRATEGY_BRD
 
 
 # ----------------------------------------------------------------------------------------------
-# Camera rays
-
-
-@njit(cache=True, nogil=True)
-def camera_rays(p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h, keys, org, dirs):
-    """Start the paths p0 … p0 + m − 1 of a batch; path p is pixel pix0 + p mod npix, sample
-    s0 + p div npix, jittered over the pixel square. Writes entries 0 … m − 1 of the outputs.
-
-    Perspective (SPEC §5): through ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) on the image plane at
-    distance 1; orthographic: from eye + x·h·W/H·right + y·h·up along forward, h the half height.
-    """
-    aspect = W / H
-    for r in range(m):
-        p = p0 + r
-        q = pix0 + p % npix
-        s = s0 + p // npix
-        key = path_key(seed, q, s)
-        keys[r] = key
-        i = q % W
-        j = q // W
-        ux, uy = uniform2(key, 0, D_PIXEL)
-        x = 2.0 * (i + ux) / W - 1.0
-        y = 1.0 - 2.0 * (j + uy) / H
-        if ortho:
-            x *= half_h * aspect
-            y *= half_h
-            for d in range(3):
-                org[r, d] = eye[d] + x * right[d] + y * up[d]
-                dirs[r, d] = fwd[d]
-        else:
-            x *= tan_half * aspect
-            y *= tan_half
-            d0 = fwd[0] + x * right[0] + y * up[0]
-            d1 = fwd[1] + x * right[1] + y * up[1]
-            d2 = fwd[2] + x * right[2] + y * up[2]
-            ln = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            org[r, 0] = eye[0]
-            org[r, 1] = eye[1]
-            org[r, 2] = eye[2]
-            dirs[r, 0] = d0 / ln
-            dirs[r, 1] = d1 / ln
-            dirs[r, 2] = d2 / ln
-
-
-# ----------------------------------------------------------------------------------------------
-# One bounce: shade every hit
+# One path per loop iteration: camera ray, bounces, shadow rays, all in one kernel
 
 
 @njit(cache=True, inline="always")
@@ -171,306 +125,295 @@ def _ray_triangle(o0, o1, o2, d0, d1, d2, P, F, t):
 
 
 @njit(cache=True, nogil=True)
-def shade_hits(k, max_depth, strategy, rr_start, idx, org, dirs, prim,
-               P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
-               light_cdf, light_sel, ambient, background, eps, uvs, textures, tex_info,
-               keys, beta, radiance, pdf_prev, aov_depth, aov_normal, aov_albedo,
-               next_org, next_dir, cont, s_org, s_dir, s_tfar, s_val, s_ok):
-    """Shade the hits of bounce k for the live paths ``idx`` (rays ``org``, ``dirs``; ``prim`` the
-    triangle each hits, −1 for none).
+def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h,
+                max_depth, strategy, rr_start,
+                P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
+                light_cdf, light_sel, ambient, background, eps, uvs, textures, tex_info,
+                radiance, aov_depth, aov_normal, aov_albedo):
+    """Trace the paths p0 … p0 + m − 1 of a batch to their ends; returns the rays traced.
 
-    Adds emission to ``radiance``, writes this vertex's shadow rays (``s_*``, S slots per live
-    path: the punctual lights, then the area-light sample; ``s_ok`` marks the slots in use and
-    ``s_val`` holds what each adds if unoccluded), and the continuation ray (``next_*``, ``cont``).
+    Path p is pixel pix0 + p mod npix, sample s0 + p div npix (its random numbers: ``rng``'s
+    key of (seed, pixel, sample)). Writes the path's radiance (nits) and first-hit AOVs at index
+    p of ``radiance``, ``aov_*``. ``scene`` is the Embree scene handle (0: nothing to hit).
+    Rays go to Embree in float32; hits are recomputed and shaded in float64.
     """
-    n = idx.shape[0]
+    buf, ib, rb, addr = ray_buffer()
     n_lights = lights.shape[0]
-    S = s_ok.shape[1]
     use_area = light_cdf.shape[0] > 0 and strategy != 2
-    for j in range(n):
-        p = idx[j]
-        cont[j] = False
-        for s in range(S):
-            s_ok[j, s] = False
-        d0 = np.float64(dirs[j, 0])
-        d1 = np.float64(dirs[j, 1])
-        d2 = np.float64(dirs[j, 2])
-        b0 = beta[p, 0]
-        b1 = beta[p, 1]
-        b2 = beta[p, 2]
-        t = prim[j]
-        if t < 0:
-            # The ray escaped: the background for a camera ray, the ambient environment otherwise.
-            if k == 1:
-                radiance[p, 0] += background[0]
-                radiance[p, 1] += background[1]
-                radiance[p, 2] += background[2]
+    aspect = W / H
+    far32 = np.float32(FAR)
+    rays = 0
+    for r in range(m):
+        p = p0 + r
+        q = pix0 + p % npix
+        key = path_key(seed, q, s0 + p // npix)
+        # The camera ray, jittered over the pixel square (SPEC §5): perspective through
+        # ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) at distance 1; orthographic from
+        # eye + x·h·W/H·right + y·h·up along forward, h the half height.
+        i = q % W
+        j = q // W
+        ux, uy = uniform2(key, 0, D_PIXEL)
+        x = 2.0 * (i + ux) / W - 1.0
+        y = 1.0 - 2.0 * (j + uy) / H
+        if ortho:
+            x *= half_h * aspect
+            y *= half_h
+            o0 = np.float32(eye[0] + x * right[0] + y * up[0])
+            o1 = np.float32(eye[1] + x * right[1] + y * up[1])
+            o2 = np.float32(eye[2] + x * right[2] + y * up[2])
+            r0 = np.float32(fwd[0])
+            r1 = np.float32(fwd[1])
+            r2 = np.float32(fwd[2])
+        else:
+            x *= tan_half * aspect
+            y *= tan_half
+            c0 = fwd[0] + x * right[0] + y * up[0]
+            c1 = fwd[1] + x * right[1] + y * up[1]
+            c2 = fwd[2] + x * right[2] + y * up[2]
+            ln = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+            o0 = np.float32(eye[0])
+            o1 = np.float32(eye[1])
+            o2 = np.float32(eye[2])
+            r0 = np.float32(c0 / ln)
+            r1 = np.float32(c1 / ln)
+            r2 = np.float32(c2 / ln)
+        L0 = 0.0
+        L1 = 0.0
+        L2 = 0.0
+        b0 = 1.0
+        b1 = 1.0
+        b2 = 1.0
+        pdf_prev = 0.0
+        aov_depth[p] = np.inf
+        for d in range(3):
+            aov_normal[p, d] = 0.0
+            aov_albedo[p, d] = 0.0
+        k = 1
+        while True:
+            t = closest_hit(scene, buf, ib, rb, addr, o0, o1, o2, r0, r1, r2, far32)
+            rays += 1
+            d0 = np.float64(r0)
+            d1 = np.float64(r1)
+            d2 = np.float64(r2)
+            if t < 0:
+                # The ray escaped: the background for a camera ray, the ambient environment otherwise.
+                if k == 1:
+                    L0 += background[0]
+                    L1 += background[1]
+                    L2 += background[2]
+                else:
+                    L0 += b0 * ambient[0]
+                    L1 += b1 * ambient[1]
+                    L2 += b2 * ambient[2]
+                break
+            th, u, v = _ray_triangle(np.float64(o0), np.float64(o1), np.float64(o2), d0, d1, d2, P, F, t)
+            if th < 0.0:
+                break
+            dl = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            th *= dl                 # distance along the ray (its direction need not be unit)
+            w0 = -d0 / dl            # toward the viewer
+            w1 = -d1 / dl
+            w2 = -d2 / dl
+            # The hit point on the triangle's plane, in float64.
+            a = F[t, 0]
+            b = F[t, 1]
+            c = F[t, 2]
+            x0 = P[a, 0] + u * (P[b, 0] - P[a, 0]) + v * (P[c, 0] - P[a, 0])
+            x1 = P[a, 1] + u * (P[b, 1] - P[a, 1]) + v * (P[c, 1] - P[a, 1])
+            x2 = P[a, 2] + u * (P[b, 2] - P[a, 2]) + v * (P[c, 2] - P[a, 2])
+            # Shading normal as Phong shading: interpolated and renormalized; two-sided by the
+            # geometric normal against the direction toward the viewer (SPEC §1).
+            wa = 1.0 - u - v
+            n0 = wa * N[a, 0] + u * N[b, 0] + v * N[c, 0]
+            n1 = wa * N[a, 1] + u * N[b, 1] + v * N[c, 1]
+            n2 = wa * N[a, 2] + u * N[b, 2] + v * N[c, 2]
+            g0 = NG[t, 0]
+            g1 = NG[t, 1]
+            g2 = NG[t, 2]
+            ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            if ln > 0.0:
+                n0 /= ln
+                n1 /= ln
+                n2 /= ln
             else:
-                radiance[p, 0] += b0 * ambient[0]
-                radiance[p, 1] += b1 * ambient[1]
-                radiance[p, 2] += b2 * ambient[2]
-            continue
-        th, u, v = _ray_triangle(np.float64(org[j, 0]), np.float64(org[j, 1]), np.float64(org[j, 2]),
-                                 d0, d1, d2, P, F, t)
-        if th < 0.0:
-            continue
-        dl = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-        th *= dl                 # distance along the ray (its direction need not be unit)
-        w0 = -d0 / dl            # toward the viewer
-        w1 = -d1 / dl
-        w2 = -d2 / dl
-        # The hit point on the triangle's plane, in float64.
-        a = F[t, 0]
-        b = F[t, 1]
-        c = F[t, 2]
-        x0 = P[a, 0] + u * (P[b, 0] - P[a, 0]) + v * (P[c, 0] - P[a, 0])
-        x1 = P[a, 1] + u * (P[b, 1] - P[a, 1]) + v * (P[c, 1] - P[a, 1])
-        x2 = P[a, 2] + u * (P[b, 2] - P[a, 2]) + v * (P[c, 2] - P[a, 2])
-        # Shading normal as Phong shading: interpolated and renormalized; two-sided by the
-        # geometric normal against the direction toward the viewer (SPEC §1).
-        wa = 1.0 - u - v
-        n0 = wa * N[a, 0] + u * N[b, 0] + v * N[c, 0]
-        n1 = wa * N[a, 1] + u * N[b, 1] + v * N[c, 1]
-        n2 = wa * N[a, 2] + u * N[b, 2] + v * N[c, 2]
-        g0 = NG[t, 0]
-        g1 = NG[t, 1]
-        g2 = NG[t, 2]
-        ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-        if ln > 0.0:
-            n0 /= ln
-            n1 /= ln
-            n2 /= ln
-        else:
-            n0 = g0
-            n1 = g1
-            n2 = g2
-        facing = g0 * w0 + g1 * w1 + g2 * w2
-        # Emission (the rendering equation's L_e), toward the viewer, by the unflipped normal.
-        lk = tri_light[t]
-        if lk >= 0:
-            ce = emitted_cosine_at(area[lk], g0, g1, g2, w0, w1, w2)
-            if ce > 0.0:
-                wgt = 1.0
-                if k > 1 and light_sel[lk] > 0.0:
-                    if strategy == 1:
-                        wgt = 0.0
-                    elif strategy == 0:
-                        pdf_l = light_sel[lk] * th * th / (area[lk, A_AREA] * ce)
-                        wgt = power_heuristic(pdf_prev[p], pdf_l)
-                radiance[p, 0] += b0 * wgt * area[lk, A_RADIANCE]
-                radiance[p, 1] += b1 * wgt * area[lk, A_RADIANCE + 1]
-                radiance[p, 2] += b2 * wgt * area[lk, A_RADIANCE + 2]
-        if facing < 0.0:
-            g0 = -g0
-            g1 = -g1
-            g2 = -g2
-            n0 = -n0
-            n1 = -n1
-            n2 = -n2
-        m = tri_material[t]
-        model = int(materials[m, M_MODEL])
-        kd0 = materials[m, M_KD]
-        kd1 = materials[m, M_KD + 1]
-        kd2 = materials[m, M_KD + 2]
-        tex = int(materials[m, M_KD_TEXTURE])
-        if tex >= 0:
-            # A textured kd: the texture at the hit's UV times kd (the same lookup as the raster renderer).
-            tu = wa * uvs[a, 0] + u * uvs[b, 0] + v * uvs[c, 0]
-            tv = wa * uvs[a, 1] + u * uvs[b, 1] + v * uvs[c, 1]
-            t0, t1, t2 = sample_texture(textures, tex_info, tex, tu, tv)
-            kd0 *= t0
-            kd1 *= t1
-            kd2 *= t2
-        ks0 = materials[m, M_KS]
-        ks1 = materials[m, M_KS + 1]
-        ks2 = materials[m, M_KS + 2]
-        pe = materials[m, M_P]
-        if k == 1:
-            aov_depth[p] = th
-            aov_normal[p, 0] = n0
-            aov_normal[p, 1] = n1
-            aov_normal[p, 2] = n2
-            aov_albedo[p, 0] = kd0
-            aov_albedo[p, 1] = kd1
-            aov_albedo[p, 2] = kd2
-        if k > max_depth:
-            continue
-        ps = lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2)
-        if ps < 0.0:
-            continue  # black (an area light's own surface): reflects nothing
-        lambert = model == MODEL_LAMBERT or ps == 0.0
-        sn = specular_normalization(model, pe)
-        key = keys[p]
-        u_pick, u_lobe = uniform2(key, k, D_PICK_LOBE)
-        u_rr = uniform(key, k, D_ROULETTE)
-        # Next-event estimation, punctual lights: one shadow ray each.
-        for i in range(n_lights):
-            lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], x0, x1, x2)
-            cos_l = n0 * lx + n1 * ly + n2 * lz
-            if cos_l <= 0.0 or max(e0, max(e1, e2)) <= 0.0:
-                continue
-            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
-                                               n0, n1, n2, lx, ly, lz, w0, w1, w2)
-            c0 = b0 * f0 * e0 * cos_l
-            c1 = b1 * f1 * e1 * cos_l
-            c2 = b2 * f2 * e2 * cos_l
-            if max(c0, max(c1, c2)) <= 0.0:
-                continue
-            side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
-            s_org[j, i, 0] = x0 + side * g0
-            s_org[j, i, 1] = x1 + side * g1
-            s_org[j, i, 2] = x2 + side * g2
-            s_dir[j, i, 0] = lx
-            s_dir[j, i, 1] = ly
-            s_dir[j, i, 2] = lz
-            s_tfar[j, i] = FAR if dist > FAR else max(dist - 2.0 * eps, 0.0)
-            s_val[j, i, 0] = c0
-            s_val[j, i, 1] = c1
-            s_val[j, i, 2] = c2
-            s_ok[j, i] = True
-        # Next-event estimation, area lights: one sample, MIS against BRDF sampling.
-        if use_area:
-            lk = _pick_light(light_cdf, u_pick)
-            rec = area[lk]
-            u1, u2 = uniform2(key, k, D_LIGHT)
-            y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(rec, area_tris, area_tri_cdf, u1, u2)
-            e0 = y0 - x0
-            e1 = y1 - x1
-            e2 = y2 - x2
-            dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-            if dist > 0.0:
-                lx = e0 / dist
-                ly = e1 / dist
-                lz = e2 / dist
+                n0 = g0
+                n1 = g1
+                n2 = g2
+            facing = g0 * w0 + g1 * w1 + g2 * w2
+            # Emission (the rendering equation's L_e), toward the viewer, by the unflipped normal.
+            lk = tri_light[t]
+            if lk >= 0:
+                ce = emitted_cosine_at(area[lk], g0, g1, g2, w0, w1, w2)
+                if ce > 0.0:
+                    wgt = 1.0
+                    if k > 1 and light_sel[lk] > 0.0:
+                        if strategy == 1:
+                            wgt = 0.0
+                        elif strategy == 0:
+                            pdf_l = light_sel[lk] * th * th / (area[lk, A_AREA] * ce)
+                            wgt = power_heuristic(pdf_prev, pdf_l)
+                    L0 += b0 * wgt * area[lk, A_RADIANCE]
+                    L1 += b1 * wgt * area[lk, A_RADIANCE + 1]
+                    L2 += b2 * wgt * area[lk, A_RADIANCE + 2]
+            if facing < 0.0:
+                g0 = -g0
+                g1 = -g1
+                g2 = -g2
+                n0 = -n0
+                n1 = -n1
+                n2 = -n2
+            mt = tri_material[t]
+            model = int(materials[mt, M_MODEL])
+            kd0 = materials[mt, M_KD]
+            kd1 = materials[mt, M_KD + 1]
+            kd2 = materials[mt, M_KD + 2]
+            tex = int(materials[mt, M_KD_TEXTURE])
+            if tex >= 0:
+                # A textured kd: the texture at the hit's UV times kd (the same lookup as the raster renderer).
+                tu = wa * uvs[a, 0] + u * uvs[b, 0] + v * uvs[c, 0]
+                tv = wa * uvs[a, 1] + u * uvs[b, 1] + v * uvs[c, 1]
+                t0, t1, t2 = sample_texture(textures, tex_info, tex, tu, tv)
+                kd0 *= t0
+                kd1 *= t1
+                kd2 *= t2
+            ks0 = materials[mt, M_KS]
+            ks1 = materials[mt, M_KS + 1]
+            ks2 = materials[mt, M_KS + 2]
+            pe = materials[mt, M_P]
+            if k == 1:
+                aov_depth[p] = th
+                aov_normal[p, 0] = n0
+                aov_normal[p, 1] = n1
+                aov_normal[p, 2] = n2
+                aov_albedo[p, 0] = kd0
+                aov_albedo[p, 1] = kd1
+                aov_albedo[p, 2] = kd2
+            if k > max_depth:
+                break
+            ps = lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2)
+            if ps < 0.0:
+                break  # black (an area light's own surface): reflects nothing
+            lambert = model == MODEL_LAMBERT or ps == 0.0
+            sn = specular_normalization(model, pe)
+            u_pick, u_lobe = uniform2(key, k, D_PICK_LOBE)
+            u_rr = uniform(key, k, D_ROULETTE)
+            # Next-event estimation, punctual lights: one shadow ray each.
+            for li in range(n_lights):
+                lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[li], x0, x1, x2)
                 cos_l = n0 * lx + n1 * ly + n2 * lz
-                ce = emitted_cosine_at(rec, m0, m1, m2, -lx, -ly, -lz)
-                if cos_l > 0.0 and ce > 0.0:
-                    pdf_l = light_sel[lk] * pdf_area * dist * dist / ce
-                    if lambert:
-                        pdf_b = cos_l * INV_PI
-                        f0 = kd0 * INV_PI
-                        f1 = kd1 * INV_PI
-                        f2 = kd2 * INV_PI
-                    else:
-                        pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
-                        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
-                                                           n0, n1, n2, lx, ly, lz, w0, w1, w2)
-                    wgt = power_heuristic(pdf_l, pdf_b) if strategy == 0 else 1.0
-                    sc = wgt * cos_l / pdf_l
-                    c0 = b0 * f0 * rec[A_RADIANCE] * sc
-                    c1 = b1 * f1 * rec[A_RADIANCE + 1] * sc
-                    c2 = b2 * f2 * rec[A_RADIANCE + 2] * sc
-                    if max(c0, max(c1, c2)) > 0.0:
-                        side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
-                        o0 = x0 + side * g0
-                        o1 = x1 + side * g1
-                        o2 = x2 + side * g2
-                        e0 = y0 - o0
-                        e1 = y1 - o1
-                        e2 = y2 - o2
-                        dd = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-                        q = S - 1
-                        s_org[j, q, 0] = o0
-                        s_org[j, q, 1] = o1
-                        s_org[j, q, 2] = o2
-                        s_dir[j, q, 0] = e0 / dd
-                        s_dir[j, q, 1] = e1 / dd
-                        s_dir[j, q, 2] = e2 / dd
-                        s_tfar[j, q] = max(dd - 2.0 * eps, 0.0)
-                        s_val[j, q, 0] = c0
-                        s_val[j, q, 1] = c1
-                        s_val[j, q, 2] = c2
-                        s_ok[j, q] = True
-        # BRDF sampling: the continuation of the path.
-        u1, u2 = uniform2(key, k, D_DIR)
-        if lambert:
-            # Cosine-weighted: pdf = cos θ/π, so f·cos θ/pdf = kd exactly.
-            x, y, z = cosine_hemisphere(u1, u2)
-            lx, ly, lz = to_world(n0, n1, n2, x, y, z)
-            pdf = z * INV_PI
-            if not (z > 0.0):
-                continue
-            b0 *= kd0
-            b1 *= kd1
-            b2 *= kd2
-        else:
-            lx, ly, lz, pdf, ok = sample_mixture(model, ps, pe, n0, n1, n2, w0, w1, w2, u_lobe, u1, u2)
-            if not ok:
-                continue
-            cos_l = n0 * lx + n1 * ly + n2 * lz
-            if cos_l <= 0.0:
-                continue
-            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
-                                               n0, n1, n2, lx, ly, lz, w0, w1, w2)
-            sc = cos_l / pdf
-            b0 *= f0 * sc
-            b1 *= f1 * sc
-            b2 *= f2 * sc
-        bmax = max(b0, max(b1, b2))
-        if not (bmax > 0.0) or not math.isfinite(bmax):
-            continue
-        if k >= rr_start:
-            q_surv = min(ROULETTE_MAX, bmax)
-            if u_rr >= q_surv:
-                continue
-            b0 /= q_surv
-            b1 /= q_surv
-            b2 /= q_surv
-        beta[p, 0] = b0
-        beta[p, 1] = b1
-        beta[p, 2] = b2
-        pdf_prev[p] = pdf
-        side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
-        next_org[j, 0] = x0 + side * g0
-        next_org[j, 1] = x1 + side * g1
-        next_org[j, 2] = x2 + side * g2
-        next_dir[j, 0] = lx
-        next_dir[j, 1] = ly
-        next_dir[j, 2] = lz
-        cont[j] = True
-
-
-@njit(cache=True, nogil=True)
-def gather_shadow_rays(s_ok, s_org, s_dir, s_tfar, org, dirs, tfar, at):
-    """Pack the slots in use into contiguous rays (in slot order); ``at[slot]`` is each one's ray.
-
-    Returns the number of rays.
-    """
-    n, S = s_ok.shape
-    r = 0
-    for j in range(n):
-        for s in range(S):
-            if s_ok[j, s]:
-                for d in range(3):
-                    org[r, d] = s_org[j, s, d]
-                    dirs[r, d] = s_dir[j, s, d]
-                tfar[r] = s_tfar[j, s]
-                at[j * S + s] = r
-                r += 1
-    return r
-
-
-@njit(cache=True, nogil=True)
-def finish_bounce(idx, s_ok, s_val, blocked_at, blocked, radiance, cont, next_org, next_dir,
-                  out_idx, out_org, out_dir):
-    """Add each live path's unblocked shadow-ray contributions (in slot order), then pack the
-    paths that go on (``cont``) with their next rays into ``out_*``; returns how many go on."""
-    S = s_ok.shape[1]
-    r = 0
-    for j in range(idx.shape[0]):
-        p = idx[j]
-        for s in range(S):
-            if s_ok[j, s] and not blocked[blocked_at[j * S + s]]:
-                radiance[p, 0] += s_val[j, s, 0]
-                radiance[p, 1] += s_val[j, s, 1]
-                radiance[p, 2] += s_val[j, s, 2]
-        if cont[j]:
-            out_idx[r] = p
-            for d in range(3):
-                out_org[r, d] = next_org[j, d]
-                out_dir[r, d] = next_dir[j, d]
-            r += 1
-    return r
+                if cos_l <= 0.0 or max(e0, max(e1, e2)) <= 0.0:
+                    continue
+                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                   n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                c0 = b0 * f0 * e0 * cos_l
+                c1 = b1 * f1 * e1 * cos_l
+                c2 = b2 * f2 * e2 * cos_l
+                if max(c0, max(c1, c2)) <= 0.0:
+                    continue
+                side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+                rays += 1
+                if not occluded(scene, buf, ib, rb, addr, np.float32(x0 + side * g0), np.float32(x1 + side * g1),
+                                np.float32(x2 + side * g2), np.float32(lx), np.float32(ly), np.float32(lz),
+                                np.float32(FAR if dist > FAR else max(dist - 2.0 * eps, 0.0))):
+                    L0 += c0
+                    L1 += c1
+                    L2 += c2
+            # Next-event estimation, area lights: one sample, MIS against BRDF sampling.
+            if use_area:
+                lk = _pick_light(light_cdf, u_pick)
+                rec = area[lk]
+                u1, u2 = uniform2(key, k, D_LIGHT)
+                y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(rec, area_tris, area_tri_cdf, u1, u2)
+                e0 = y0 - x0
+                e1 = y1 - x1
+                e2 = y2 - x2
+                dist = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+                if dist > 0.0:
+                    lx = e0 / dist
+                    ly = e1 / dist
+                    lz = e2 / dist
+                    cos_l = n0 * lx + n1 * ly + n2 * lz
+                    ce = emitted_cosine_at(rec, m0, m1, m2, -lx, -ly, -lz)
+                    if cos_l > 0.0 and ce > 0.0:
+                        pdf_l = light_sel[lk] * pdf_area * dist * dist / ce
+                        if lambert:
+                            pdf_b = cos_l * INV_PI
+                            f0 = kd0 * INV_PI
+                            f1 = kd1 * INV_PI
+                            f2 = kd2 * INV_PI
+                        else:
+                            pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
+                            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                               n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                        wgt = power_heuristic(pdf_l, pdf_b) if strategy == 0 else 1.0
+                        sc = wgt * cos_l / pdf_l
+                        c0 = b0 * f0 * rec[A_RADIANCE] * sc
+                        c1 = b1 * f1 * rec[A_RADIANCE + 1] * sc
+                        c2 = b2 * f2 * rec[A_RADIANCE + 2] * sc
+                        if max(c0, max(c1, c2)) > 0.0:
+                            side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+                            so0 = x0 + side * g0
+                            so1 = x1 + side * g1
+                            so2 = x2 + side * g2
+                            e0 = y0 - so0
+                            e1 = y1 - so1
+                            e2 = y2 - so2
+                            dd = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+                            rays += 1
+                            if not occluded(scene, buf, ib, rb, addr, np.float32(so0), np.float32(so1),
+                                            np.float32(so2), np.float32(e0 / dd), np.float32(e1 / dd),
+                                            np.float32(e2 / dd), np.float32(max(dd - 2.0 * eps, 0.0))):
+                                L0 += c0
+                                L1 += c1
+                                L2 += c2
+            # BRDF sampling: the continuation of the path.
+            u1, u2 = uniform2(key, k, D_DIR)
+            if lambert:
+                # Cosine-weighted: pdf = cos θ/π, so f·cos θ/pdf = kd exactly.
+                hx, hy, hz = cosine_hemisphere(u1, u2)
+                lx, ly, lz = to_world(n0, n1, n2, hx, hy, hz)
+                pdf = hz * INV_PI
+                if not (hz > 0.0):
+                    break
+                b0 *= kd0
+                b1 *= kd1
+                b2 *= kd2
+            else:
+                lx, ly, lz, pdf, ok = sample_mixture(model, ps, pe, n0, n1, n2, w0, w1, w2, u_lobe, u1, u2)
+                if not ok:
+                    break
+                cos_l = n0 * lx + n1 * ly + n2 * lz
+                if cos_l <= 0.0:
+                    break
+                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                   n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                sc = cos_l / pdf
+                b0 *= f0 * sc
+                b1 *= f1 * sc
+                b2 *= f2 * sc
+            bmax = max(b0, max(b1, b2))
+            if not (bmax > 0.0) or not math.isfinite(bmax):
+                break
+            if k >= rr_start:
+                q_surv = min(ROULETTE_MAX, bmax)
+                if u_rr >= q_surv:
+                    break
+                b0 /= q_surv
+                b1 /= q_surv
+                b2 /= q_surv
+            pdf_prev = pdf
+            side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+            o0 = np.float32(x0 + side * g0)
+            o1 = np.float32(x1 + side * g1)
+            o2 = np.float32(x2 + side * g2)
+            r0 = np.float32(lx)
+            r1 = np.float32(ly)
+            r2 = np.float32(lz)
+            k += 1
+        radiance[p, 0] = L0
+        radiance[p, 1] = L1
+        radiance[p, 2] = L2
+    return rays
 
 
 @njit(cache=True, nogil=True)
@@ -568,8 +511,6 @@ class PathAccumulator:
         cam = cs.camera
         lights = np.ascontiguousarray(cs.lights, dtype=np.float64)
         al = _Light(cs)
-        has_area = al.cdf.shape[0] > 0 and self.strategy != STRATEGY_BRDF
-        self._S = lights.shape[0] + (1 if has_area else 0)
         eps = 1e-5 * cs.extent
         self._seed = np.uint64(st.seed)
         ambient = np.asarray(cs.ambient, dtype=np.float64)
@@ -586,7 +527,10 @@ class PathAccumulator:
         n = self.width * self.height
         self._sums = (np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
                       np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
-        self._buffers = None   # (n_max, chunk, _Batch, workspaces), kept between passes of one size
+        self._buffers = None   # the _Batch, kept between passes
+        # The Embree scene the kernels call (0: no triangles; every ray misses).
+        self._embree = ray_scene.embree() if ray_scene is not None and cs.n_triangles else None
+        self._handle = self._embree.handle if self._embree is not None else 0
         self._scene_id = None  # the scene hash, once asked for
 
     def _layout(self, spp):
@@ -598,14 +542,10 @@ class PathAccumulator:
             return TARGET_PATHS, 1
         return npix_total, max(1, min(-(-spp // 8), TARGET_PATHS // npix_total))
 
-    def _workspaces(self, n_max):
-        chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * self.threads)))
-        if self._buffers is None or self._buffers[0] < n_max:
-            spaces = queue.SimpleQueue()
-            for _ in range(self.threads):
-                spaces.put(_Workspace(min(chunk, n_max), self._S))
-            self._buffers = (n_max, chunk, _Batch(n_max), spaces)
-        return self._buffers[1:]
+    def _batch(self, n_max):
+        if self._buffers is None or self._buffers.keys.shape[0] < n_max:
+            self._buffers = _Batch(n_max)
+        return self._buffers
 
     def add(self, spp: int, progress=None, checkpoint=None) -> None:
         """Trace ``spp`` more samples of every pixel and add them to the sums.
@@ -621,22 +561,26 @@ class PathAccumulator:
         W, H = self.width, self.height
         npix_total = W * H
         npix, per_batch = self._layout(spp)
-        chunk, batch, spaces = self._workspaces(npix * per_batch)
-        cs, st = self.cs, self.cs.settings
+        n_max = npix * per_batch
+        batch = self._batch(n_max)
+        # Chunks of paths for the workers: several per thread, so that they finish together.
+        chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * self.threads)))
+        st = self.cs.settings
         cam, eye, fwd, right, up = self._cam
+        handle = self._handle
         stop = threading.Event()
         lock = threading.Lock()
         counters = [0]
 
         def trace_chunk(p0, m, pix0, np_chunk, s0):
-            ws = spaces.get()
-            try:
-                rays = _trace(ws, batch, p0, m, pix0, np_chunk, s0, W, H, self._seed, cam, eye, fwd, right, up,
-                              st.max_depth, self.strategy, self._S, self._scene_args, self.ray_scene, stop)
-                with lock:
-                    counters[0] += rays
-            finally:
-                spaces.put(ws)
+            if stop.is_set():
+                return
+            rays = trace_paths(handle, p0, m, np_chunk, pix0, s0, W, H, self._seed, eye, fwd, right, up,
+                               cam.tan_half_fov, cam.orthographic, cam.half_height, st.max_depth, self.strategy,
+                               ROULETTE_START, *self._scene_args, batch.radiance, batch.depth, batch.normal,
+                               batch.albedo)
+            with lock:
+                counters[0] += rays
 
         pool = ThreadPoolExecutor(max_workers=self.threads) if self.threads > 1 else None
 
@@ -650,7 +594,7 @@ class PathAccumulator:
                 for fu in futures:
                     fu.result()
             except BaseException:
-                stop.set()               # the workers leave their chunks at the next bounce
+                stop.set()               # the workers skip the chunks not started
                 for fu in futures:
                     fu.cancel()
                 wait(futures)
@@ -737,83 +681,11 @@ def render_path(cs, ray_scene, threads: int, progress=None, checkpoint=None, str
 
 
 class _Batch:
-    """Per-path state of a batch, indexed by the path's number in the batch."""
+    """What each path of a batch brings back, indexed by the path's number in the batch."""
 
     def __init__(self, n):
         self.keys = np.empty(n, dtype=np.uint64)
-        self.beta = np.empty((n, 3))
         self.radiance = np.empty((n, 3))
-        self.pdf_prev = np.empty(n)
         self.depth = np.empty(n)
         self.normal = np.empty((n, 3))
         self.albedo = np.empty((n, 3))
-
-
-class _Workspace:
-    """A worker's scratch buffers for up to m live paths with S shadow-ray slots each."""
-
-    def __init__(self, m, S):
-        Sa = max(S, 1)
-        self.org = (np.empty((m, 3), dtype=np.float32), np.empty((m, 3), dtype=np.float32))
-        self.dirs = (np.empty((m, 3), dtype=np.float32), np.empty((m, 3), dtype=np.float32))
-        self.idx = (np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))
-        self.far = np.full(m, FAR, dtype=np.float32)
-        self.next_org = np.empty((m, 3), dtype=np.float32)
-        self.next_dir = np.empty((m, 3), dtype=np.float32)
-        self.cont = np.empty(m, dtype=np.bool_)
-        self.s_org = np.empty((m, Sa, 3), dtype=np.float32)
-        self.s_dir = np.empty((m, Sa, 3), dtype=np.float32)
-        self.s_tfar = np.empty((m, Sa), dtype=np.float32)
-        self.s_val = np.empty((m, Sa, 3))
-        self.s_ok = np.zeros((m, Sa), dtype=np.bool_)
-        self.sh_org = np.empty((m * Sa, 3), dtype=np.float32)     # the shadow rays, packed
-        self.sh_dir = np.empty((m * Sa, 3), dtype=np.float32)
-        self.sh_tfar = np.empty(m * Sa, dtype=np.float32)
-        self.sh_at = np.zeros(m * Sa, dtype=np.int64)
-        self.no_blocker = np.zeros(m * Sa, dtype=np.bool_)
-
-
-def _trace(ws, batch, p0, m, pix0, npix, s0, W, H, seed, cam, eye, fwd, right, up, max_depth, strat, S,
-           scene_args, ray_scene, stop):
-    """The wavefront loop for one chunk of paths: per bounce one Embree closest-hit query, one
-    shading kernel, one Embree occlusion query for the shadow rays. Returns the rays traced."""
-    sl = slice(p0, p0 + m)
-    keys, beta, radiance, pdf_prev = batch.keys[sl], batch.beta[sl], batch.radiance[sl], batch.pdf_prev[sl]
-    depth, normal, albedo = batch.depth[sl], batch.normal[sl], batch.albedo[sl]
-    camera_rays(p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, cam.tan_half_fov, cam.orthographic,
-                cam.half_height, keys, ws.org[0], ws.dirs[0])
-    beta[:] = 1.0
-    radiance[:] = 0.0
-    pdf_prev[:] = 0.0
-    depth[:] = np.inf
-    normal[:] = 0.0
-    albedo[:] = 0.0
-    flip = 0
-    ws.idx[0][:m] = np.arange(m)
-    live = m
-    rays = 0
-    k = 1
-    while live and not stop.is_set():
-        idx, o, d = ws.idx[flip][:live], ws.org[flip][:live], ws.dirs[flip][:live]
-        if ray_scene is not None:
-            prim = ray_scene.closest(o, d, ws.far[:live], 1)
-        else:
-            prim = np.full(live, -1, dtype=np.int32)
-        rays += live
-        s_ok = ws.s_ok[:live, :S] if S else ws.s_ok[:live]
-        shade_hits(k, max_depth, strat, ROULETTE_START, idx, o, d, prim, *scene_args, keys, beta, radiance,
-                   pdf_prev, depth, normal, albedo, ws.next_org[:live], ws.next_dir[:live], ws.cont[:live],
-                   ws.s_org[:live], ws.s_dir[:live], ws.s_tfar[:live], ws.s_val[:live], s_ok)
-        blocked = ws.no_blocker
-        if S:
-            ns = gather_shadow_rays(s_ok, ws.s_org[:live], ws.s_dir[:live], ws.s_tfar[:live], ws.sh_org, ws.sh_dir,
-                                    ws.sh_tfar, ws.sh_at)
-            if ns and ray_scene is not None:
-                blocked = ray_scene.occluded(ws.sh_org[:ns], ws.sh_dir[:ns], ws.sh_tfar[:ns], 1)
-            rays += ns
-        live = finish_bounce(idx, s_ok, ws.s_val[:live], ws.sh_at, blocked, radiance, ws.cont[:live],
-                             ws.next_org[:live], ws.next_dir[:live], ws.idx[1 - flip], ws.org[1 - flip],
-                             ws.dirs[1 - flip])
-        flip = 1 - flip
-        k += 1
-    return rays

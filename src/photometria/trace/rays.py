@@ -24,12 +24,24 @@ class RayScene:
         rtcore_scene, TriangleMesh = _embree()
         self.n_triangles = int(faces.shape[0])
         self._scene = None
+        self._embree = None
+        self._embree_lock = threading.Lock()
         if self.n_triangles:
             self._scene = rtcore_scene.EmbreeScene()
             # Keep the arrays alive as long as the scene: Embree reads them in place.
             self._vertices = np.ascontiguousarray(positions, dtype=np.float32)
             self._faces = np.ascontiguousarray(faces, dtype=np.int32)
             TriangleMesh(self._scene, self._vertices, self._faces)
+
+    def embree(self):
+        """The same triangles as an ``embree.EmbreeScene`` (built on first use), whose handle
+        numba kernels pass to ``rtcIntersect1``/``rtcOccluded1`` (the path tracer)."""
+        with self._embree_lock:
+            if self._embree is None:
+                from .embree import EmbreeScene
+                self._embree = EmbreeScene(self._vertices if self.n_triangles else np.zeros((0, 3)),
+                                           self._faces if self.n_triangles else np.zeros((0, 3), dtype=np.int32))
+            return self._embree
 
     def _run(self, origins, directions, tfar, query, threads, output=None):
         n = origins.shape[0]

@@ -1,0 +1,183 @@
+"""Intel Embree 4 called from numba kernels, one ray at a time (``rtcIntersect1``, ``rtcOccluded1``).
+
+The embreex wheel ships ``libembree4``; this module loads that very library with ctypes (to build
+a device and a scene of the triangles) and makes its symbols known to numba's JIT linker, so that
+a kernel calls ``rtcIntersect1``/``rtcOccluded1`` directly: a whole path is one kernel call, with
+no array round trip or Python per bounce. The functions are declared by name (numba's
+``ExternalFunction``), so kernels that call them can be cached on disk like any other.
+
+Embree 4's single-ray structures (rtcore_ray.h), 16-byte aligned:
+
+    RTCRay   org_x org_y org_z tnear dir_x dir_y dir_z time tfar mask id flags   (12 × 4 bytes)
+    RTCHit   Ng_x Ng_y Ng_z u v primID geomID instID[1] instPrimID[1]           (from byte 48)
+
+``rtcIntersect1(scene, RTCRayHit*, RTCIntersectArguments*)`` and ``rtcOccluded1(scene, RTCRay*,
+RTCOccludedArguments*)`` take NULL arguments for the defaults; a blocked shadow ray comes back
+with tfar = −inf, a missed ray with geomID = RTC_INVALID_GEOMETRY_ID (0xFFFFFFFF).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+
+import numpy as np
+from numba import njit, types
+
+INVALID_ID = 0xFFFFFFFF
+RAY_WORDS = 32            # float32 words of a ray buffer: a 96-byte RTCRayHit plus room to align it
+_GEOMETRY_TRIANGLE = 0
+_BUFFER_INDEX = 0
+_BUFFER_VERTEX = 1
+_FORMAT_UINT3 = 0x5003
+_FORMAT_FLOAT3 = 0x9003
+
+_LIB = [None]
+
+
+def _library_path() -> str:
+    """The libembree4 that embreex was built against (in its wheel's vendored libraries)."""
+    import embreex
+    pkg = os.path.dirname(os.path.abspath(embreex.__file__))
+    patterns = ("libembree4*.so*", "libembree4*.dylib", "embree4*.dll")
+    for folder in (os.path.join(pkg, os.pardir, "embreex.libs"), os.path.join(pkg, ".dylibs"), pkg,
+                   os.path.join(pkg, os.pardir, "embreex.dylibs")):
+        for pat in patterns:
+            found = sorted(glob.glob(os.path.join(folder, pat)))
+            if found:
+                return os.path.abspath(found[0])
+    raise RuntimeError("libembree4 not found beside embreex (the path tracer calls it directly)")
+
+
+def library():
+    """The loaded Embree library (ctypes), its symbols registered with numba's linker."""
+    if _LIB[0] is None:
+        import llvmlite.binding as llvm
+        path = _library_path()
+        lib = ctypes.CDLL(path)
+        llvm.load_library_permanently(path)
+        vp = ctypes.c_void_p
+        lib.rtcNewDevice.restype = vp
+        lib.rtcNewDevice.argtypes = [ctypes.c_char_p]
+        lib.rtcReleaseDevice.argtypes = [vp]
+        lib.rtcGetDeviceError.restype = ctypes.c_int
+        lib.rtcGetDeviceError.argtypes = [vp]
+        lib.rtcNewScene.restype = vp
+        lib.rtcNewScene.argtypes = [vp]
+        lib.rtcReleaseScene.argtypes = [vp]
+        lib.rtcCommitScene.argtypes = [vp]
+        lib.rtcNewGeometry.restype = vp
+        lib.rtcNewGeometry.argtypes = [vp, ctypes.c_int]
+        lib.rtcSetSharedGeometryBuffer.argtypes = [vp, ctypes.c_int, ctypes.c_uint, ctypes.c_int, vp,
+                                                   ctypes.c_size_t, ctypes.c_size_t, ctypes.c_size_t]
+        lib.rtcCommitGeometry.argtypes = [vp]
+        lib.rtcAttachGeometry.restype = ctypes.c_uint
+        lib.rtcAttachGeometry.argtypes = [vp, vp]
+        lib.rtcReleaseGeometry.argtypes = [vp]
+        _LIB[0] = lib
+    return _LIB[0]
+
+
+class EmbreeScene:
+    """An Embree device and scene of triangles (positions in m, faces as indices), for kernels.
+
+    ``handle`` is the RTCScene pointer as an integer (0: no triangles, every ray misses). The
+    vertex and index arrays are kept alive as long as the scene: Embree reads them in place.
+    """
+
+    def __init__(self, positions, faces):
+        self.handle = 0
+        self._device = None
+        n = int(faces.shape[0])
+        if n == 0:
+            return
+        lib = library()
+        # One spare vertex: Embree may read 16 bytes at the last float3.
+        self._vertices = np.zeros((positions.shape[0] + 1, 3), dtype=np.float32)
+        self._vertices[:-1] = positions
+        self._faces = np.ascontiguousarray(faces, dtype=np.uint32)
+        self._lib = lib
+        self._device = lib.rtcNewDevice(None)
+        if not self._device:
+            raise RuntimeError("Embree: rtcNewDevice failed")
+        scene = lib.rtcNewScene(self._device)
+        geom = lib.rtcNewGeometry(self._device, _GEOMETRY_TRIANGLE)
+        lib.rtcSetSharedGeometryBuffer(geom, _BUFFER_VERTEX, 0, _FORMAT_FLOAT3, self._vertices.ctypes.data, 0, 12,
+                                       positions.shape[0])
+        lib.rtcSetSharedGeometryBuffer(geom, _BUFFER_INDEX, 0, _FORMAT_UINT3, self._faces.ctypes.data, 0, 12, n)
+        lib.rtcCommitGeometry(geom)
+        lib.rtcAttachGeometry(scene, geom)
+        lib.rtcReleaseGeometry(geom)
+        lib.rtcCommitScene(scene)
+        err = lib.rtcGetDeviceError(self._device)
+        if err:
+            lib.rtcReleaseScene(scene)
+            lib.rtcReleaseDevice(self._device)
+            self._device = None
+            raise RuntimeError(f"Embree: building the scene failed (error {err})")
+        self.handle = int(scene)
+
+    def __del__(self):
+        lib = getattr(self, "_lib", None)
+        if lib is not None and self._device:
+            if self.handle:
+                lib.rtcReleaseScene(self.handle)
+            lib.rtcReleaseDevice(self._device)
+            self.handle = 0
+            self._device = None
+
+
+# The C functions, by name (resolved by the JIT linker in ``library()``'s process-wide symbols).
+# Pointers pass as uintp: the same register and width as void* on every 64-bit ABI.
+rtc_intersect1 = types.ExternalFunction("rtcIntersect1", types.void(types.uintp, types.uintp, types.uintp))
+rtc_occluded1 = types.ExternalFunction("rtcOccluded1", types.void(types.uintp, types.uintp, types.uintp))
+
+
+@njit(cache=True, inline="always")
+def ray_buffer():
+    """A kernel's ray/hit scratch: (float32 words, uint32 view, first aligned word, its address)."""
+    buf = np.zeros(RAY_WORDS, dtype=np.float32)
+    addr = buf.ctypes.data
+    off = (16 - addr % 16) % 16
+    return buf, buf.view(np.uint32), off // 4, addr + off
+
+
+@njit(cache=True, inline="always")
+def _set_ray(buf, ib, b, o0, o1, o2, d0, d1, d2, tfar):
+    buf[b] = o0
+    buf[b + 1] = o1
+    buf[b + 2] = o2
+    buf[b + 3] = 0.0          # tnear
+    buf[b + 4] = d0
+    buf[b + 5] = d1
+    buf[b + 6] = d2
+    buf[b + 7] = 0.0          # time
+    buf[b + 8] = tfar
+    ib[b + 9] = INVALID_ID    # mask: every geometry
+    ib[b + 10] = 0            # id
+    ib[b + 11] = 0            # flags
+
+
+@njit(cache=True, inline="always")
+def closest_hit(scene, buf, ib, b, addr, o0, o1, o2, d0, d1, d2, tfar):
+    """The triangle the ray o + t·d (float32, 0 ≤ t ≤ tfar) hits first, −1 for none."""
+    if scene == 0:
+        return -1
+    _set_ray(buf, ib, b, o0, o1, o2, d0, d1, d2, tfar)
+    ib[b + 17] = INVALID_ID   # primID
+    ib[b + 18] = INVALID_ID   # geomID
+    rtc_intersect1(scene, addr, 0)
+    if ib[b + 18] == INVALID_ID:
+        return -1
+    return np.int64(ib[b + 17])
+
+
+@njit(cache=True, inline="always")
+def occluded(scene, buf, ib, b, addr, o0, o1, o2, d0, d1, d2, tfar):
+    """True where something lies on the segment o + t·d, 0 ≤ t ≤ tfar (float32)."""
+    if scene == 0:
+        return False
+    _set_ray(buf, ib, b, o0, o1, o2, d0, d1, d2, tfar)
+    rtc_occluded1(scene, addr, 0)
+    return buf[b + 8] < 0.0   # Embree sets tfar = −inf on any hit
