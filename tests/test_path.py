@@ -269,6 +269,49 @@ def test_ambient_is_an_environment_and_background_lights_nothing():
     assert np.allclose(img.rgb[sky], [0.1, 0.2, 0.3], rtol=1e-6)
 
 
+def _tube_scene(strategy_spp=256, kd=0.5, ca=(1.0, 1.0, 1.0), R=0.5, h=1.0, max_depth=3, segments=256):
+    """A grey floor at the bottom of a black open tube (radius R, height h) under ambient light
+    only, seen from straight above (orthographic, a patch 0.02 m wide at the axis)."""
+    phi = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
+    ring = np.stack([R * np.cos(phi), np.zeros_like(phi), R * np.sin(phi)], axis=-1)
+    V = np.concatenate([ring, ring + [0.0, h, 0.0]])
+    i = np.arange(segments)
+    j = (i + 1) % segments
+    F = np.concatenate([np.stack([i, j, j + segments], -1), np.stack([i, j + segments, i + segments], -1)])
+    tube = pm.Object(vertices=V, faces=F, normals="face", material=pm.Material(kd=0.0, ks=0.0))
+    floor = pm.Object(shape="plane", params={"size": 4.0}, material=pm.Material(kd=kd))
+    return pm.Scene(
+        camera=pm.Camera(position=(0.0, 5.0, 0.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                         projection="orthographic", height=0.02),
+        ambient=pm.AmbientLight(color=ca, intensity=1.0),
+        objects=(tube, floor),
+        render=pm.RenderSettings(width=4, height=4, renderer="path", spp=strategy_spp, max_depth=max_depth, seed=3))
+
+
+@pytest.mark.parametrize("strategy", ["mis", "light", "brdf"])
+def test_environment_through_an_opening_is_kd_ca_times_the_visible_fraction(strategy):
+    """At the axis, the bottom of a tube sees the sky through a disk of angular radius α,
+    tan α = R/h: the cosine-weighted visible fraction is sin²α = R²/(R² + h²), so
+    L = kd·ca·R²/(R² + h²) (the walls are black, the floor flat: no inter-reflection)."""
+    kd, R, h = 0.5, 0.5, 1.0
+    rgb, aovs, _ = trace(_tube_scene(kd=kd, R=R, h=h), strategy=strategy)
+    expected = kd * R * R / (R * R + h * h)
+    mean, err = mean_and_error(rgb, aovs)
+    assert err > 0
+    assert abs(mean - expected) < 4 * err + 2e-4 * expected, (mean, expected, err)
+
+
+def test_environment_sampling_lowers_the_variance():
+    """With light sampling of the environment and MIS, two half-weighted samples per vertex see
+    the sky instead of one: half the variance of BRDF sampling alone for a Lambertian floor."""
+    scene = _tube_scene(strategy_spp=512)
+    _, brdf, _ = trace(scene, strategy="brdf")
+    _, mis, _ = trace(scene, strategy="mis")
+    v_brdf = float(brdf["variance"][..., 0].mean())
+    v_mis = float(mis["variance"][..., 0].mean())
+    assert v_brdf > 0 and v_mis < 0.7 * v_brdf, (v_mis, v_brdf)
+
+
 def test_area_light_seen_directly_from_its_front_and_back():
     scene = pm.Scene(
         camera=pm.Camera(position=(0.0, 0.0, 3.0), look_at=(0.0, 0.0, 0.0), fov=30),

@@ -18,9 +18,11 @@ Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
 * every punctual light (point, spot, directional; delta lights, no MIS) with one shadow ray;
 * one area-light sample: a light chosen ∝ its power (A_POWER), a point uniform by area,
   pdf per sr = pdf_sel·d²/(A·cos θ_l), weighted by the power heuristic against BRDF sampling;
+* the ambient light as a constant environment of radiance ca (``ka`` is unused): one shadow ray
+  in a cosine-weighted direction about n (pdf cos θ/π), weighted by the power heuristic against
+  BRDF sampling, whose escaping rays see ca with the complementary weight (docs/lights/ambient.md);
 * a BRDF-sampled continuation (``sampling.sample_mixture``: the normalized BRDF's diffuse and
-  specular lobes, the mixture's pdf); a ray that escapes sees the ambient light as a constant
-  environment of radiance ca (``ka`` is unused);
+  specular lobes, the mixture's pdf);
 * Russian roulette from the second vertex on (after the first reflection), with survival
   probability min(0.95, max β), β the path's throughput.
 ``max_depth`` d is the most reflections on a path: vertices k ≤ d reflect, so d = 0 shows
@@ -51,7 +53,7 @@ from ..shading.models import brdf_normalized_terms, specular_normalization
 from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
 from ..shading.texture import sample_texture
 from .embree import closest_hit, occluded, ray_buffer
-from .rng import D_DIR, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
+from .rng import D_DIR, D_ENV, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
 from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
                        sample_mixture, to_world)
 
@@ -140,6 +142,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
     buf, ib, rb, addr = ray_buffer()
     n_lights = lights.shape[0]
     use_area = light_cdf.shape[0] > 0 and strategy != 2
+    use_env = max(ambient[0], max(ambient[1], ambient[2])) > 0.0
     aspect = W / H
     far32 = np.float32(FAR)
     rays = 0
@@ -184,6 +187,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
         b1 = 1.0
         b2 = 1.0
         pdf_prev = 0.0
+        pdf_env_prev = 0.0
         aov_depth[p] = np.inf
         for d in range(3):
             aov_normal[p, d] = 0.0
@@ -201,10 +205,16 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                     L0 += background[0]
                     L1 += background[1]
                     L2 += background[2]
-                else:
-                    L0 += b0 * ambient[0]
-                    L1 += b1 * ambient[1]
-                    L2 += b2 * ambient[2]
+                elif use_env:
+                    # BRDF sampling's half of the environment, against the cosine-weighted light sample.
+                    wgt = 1.0
+                    if strategy == 1:
+                        wgt = 0.0
+                    elif strategy == 0:
+                        wgt = power_heuristic(pdf_prev, pdf_env_prev)
+                    L0 += b0 * wgt * ambient[0]
+                    L1 += b1 * wgt * ambient[1]
+                    L2 += b2 * wgt * ambient[2]
                 break
             th, u, v = _ray_triangle(np.float64(o0), np.float64(o1), np.float64(o2), d0, d1, d2, P, F, t)
             if th < 0.0:
@@ -366,6 +376,38 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                                 L0 += c0
                                 L1 += c1
                                 L2 += c2
+            # Next-event estimation, the ambient environment: one cosine-weighted direction about
+            # n (pdf cos θ/π), MIS against BRDF sampling (whose escaping rays see it too).
+            if use_env and strategy != 2:
+                u1, u2 = uniform2(key, k, D_ENV)
+                hx, hy, hz = cosine_hemisphere(u1, u2)
+                if hz > 0.0:
+                    lx, ly, lz = to_world(n0, n1, n2, hx, hy, hz)
+                    pdf_e = hz * INV_PI
+                    if lambert:
+                        # f·cos θ/pdf = kd exactly; the BRDF's pdf is the same cosine.
+                        wgt = 0.5 if strategy == 0 else 1.0
+                        c0 = b0 * kd0 * wgt * ambient[0]
+                        c1 = b1 * kd1 * wgt * ambient[1]
+                        c2 = b2 * kd2 * wgt * ambient[2]
+                    else:
+                        pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
+                        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                                                           n0, n1, n2, lx, ly, lz, w0, w1, w2)
+                        wgt = power_heuristic(pdf_e, pdf_b) if strategy == 0 else 1.0
+                        sc = wgt * hz / pdf_e
+                        c0 = b0 * f0 * ambient[0] * sc
+                        c1 = b1 * f1 * ambient[1] * sc
+                        c2 = b2 * f2 * ambient[2] * sc
+                    if max(c0, max(c1, c2)) > 0.0:
+                        side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
+                        rays += 1
+                        if not occluded(scene, buf, ib, rb, addr, np.float32(x0 + side * g0),
+                                        np.float32(x1 + side * g1), np.float32(x2 + side * g2), np.float32(lx),
+                                        np.float32(ly), np.float32(lz), far32):
+                            L0 += c0
+                            L1 += c1
+                            L2 += c2
             # BRDF sampling: the continuation of the path.
             u1, u2 = uniform2(key, k, D_DIR)
             if lambert:
@@ -402,6 +444,8 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                 b1 /= q_surv
                 b2 /= q_surv
             pdf_prev = pdf
+            # The environment sample's pdf of this direction (for the MIS weight if it escapes).
+            pdf_env_prev = max(0.0, n0 * lx + n1 * ly + n2 * lz) * INV_PI
             side = eps if g0 * lx + g1 * ly + g2 * lz >= 0.0 else -eps
             o0 = np.float32(x0 + side * g0)
             o1 = np.float32(x1 + side * g1)

@@ -31,6 +31,7 @@ D_PICK_LOBE = 0     # which area light, which BRDF lobe (pair)
 D_LIGHT = 1         # the point on the light (pair)
 D_DIR = 2           # the BRDF-sampled direction (pair)
 D_ROULETTE = 3      # Russian roulette
+D_ENV = 4           # the direction toward the ambient environment (pair)
 
 _M32 = np.uint64(0xFFFFFFFF)
 _S32 = np.uint64(32)
