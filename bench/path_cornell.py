@@ -48,6 +48,7 @@ def parse():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--mitsuba-python", default=None, help="a Python with mitsuba installed")
     ap.add_argument("--mitsuba-variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
+    ap.add_argument("--no-scaling", action="store_true", help="skip the 1-thread renders")
     ap.add_argument("--json", default=None, help="also write the results here")
     return ap.parse_args()
 
@@ -116,56 +117,128 @@ def reference(name, scene, args, render, np):
     return img.rgb
 
 
-def bench_photometria(name, scene, ref, args, render, np):
-    from photometria.compile import compile_scene
-    from photometria.trace.path import render_path
-    from photometria.trace.rays import RayScene
-    rows = []
-    render(scene, spp=1, max_depth=args.max_depth, threads=args.threads)      # compile
-    for spp in args.spp:
-        st = scene.render.with_overrides(spp=spp, max_depth=args.max_depth, seed=0, threads=args.threads)
-        cs = compile_scene(scene, st)
-        rs = RayScene(cs.positions, cs.faces)
-        times, stats = [], {}
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            rgb, _aovs = render_path(cs, rs, args.threads, stats=stats)
-            times.append(time.perf_counter() - t0)
-        sec = sorted(times)[len(times) // 2]
-        e = rmse(rgb, ref, np)
-        rows.append({"renderer": "photometria", "scene": name, "spp": spp, "seconds": sec,
-                     "samples_per_second": st.width * st.height * spp / sec,
-                     "rays_per_sample": stats["rays"] / stats["paths"], "rmse": e,
-                     "rel_rmse": e / float(np.mean(ref)), "efficiency": 1.0 / (e * e * sec)})
-    return rows
+class Photometria:
+    """photometria's path tracer on one scene: ``render(spp, seed, threads)`` → (rgb, wall s, CPU s, stats)."""
+
+    def __init__(self, scene, args, render):
+        from photometria.compile import compile_scene
+        from photometria.trace.rays import RayScene
+        self.scene, self.args = scene, args
+        render(scene, spp=1, max_depth=args.max_depth, threads=args.threads)      # compile the kernels
+        cs = compile_scene(scene, scene.render.with_overrides(max_depth=args.max_depth))
+        self.rays = RayScene(cs.positions, cs.faces)
+
+    def render(self, spp, seed, threads):
+        from photometria.compile import compile_scene
+        from photometria.trace.path import render_path
+        st = self.scene.render.with_overrides(spp=spp, max_depth=self.args.max_depth, seed=seed, threads=threads)
+        cs = compile_scene(self.scene, st)
+        stats = {}
+        c0, t0 = time.process_time(), time.perf_counter()
+        rgb, _aovs = render_path(cs, self.rays, threads, stats=stats)
+        return rgb, time.perf_counter() - t0, time.process_time() - c0, stats
 
 
-def bench_mitsuba(ref, args, np):
-    rows = []
-    env = dict(os.environ)
-    if "DRJIT_LIBLLVM_PATH" not in env:
-        for cand in ("/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1", "/usr/lib/llvm-19/lib/libLLVM.so.1"):
-            if Path(cand).exists():
-                env["DRJIT_LIBLLVM_PATH"] = cand
-                break
-    for variant in args.mitsuba_variants:
-        for spp in args.spp:
-            with tempfile.TemporaryDirectory() as tmp:
-                out = Path(tmp) / "img.npy"
-                cmd = [args.mitsuba_python, str(HERE / "peer_mitsuba.py"), "--variant", variant, "--spp", str(spp),
-                       "--max-depth", str(args.max_depth + 1), "--repeat", str(args.repeat), "--out", str(out)]
-                res = subprocess.run(cmd, capture_output=True, text=True, env=env)
-                if res.returncode != 0:
-                    print(f"[mitsuba {variant}] failed: {res.stderr.strip().splitlines()[-1:]}", flush=True)
+class MitsubaServer:
+    """A warm Mitsuba renderer in the peer's Python (bench/peer_mitsuba.py --serve)."""
+
+    def __init__(self, args, variant, spp):
+        env = dict(os.environ)
+        if "DRJIT_LIBLLVM_PATH" not in env:
+            for cand in ("/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1", "/usr/lib/llvm-19/lib/libLLVM.so.1"):
+                if Path(cand).exists():
+                    env["DRJIT_LIBLLVM_PATH"] = cand
                     break
-                r = json.loads(res.stdout.strip().splitlines()[-1])
-                img = np.load(out)
-            sec = float(np.median(r["seconds"]))
-            e = rmse(img, ref, np)
-            rows.append({"renderer": f"mitsuba {variant}", "scene": "mitsuba", "spp": spp, "seconds": sec,
-                         "samples_per_second": r["samples_per_second"], "rays_per_sample": None, "rmse": e,
-                         "rel_rmse": e / float(np.mean(ref)), "efficiency": 1.0 / (e * e * sec)})
-    return rows
+        self.variant = variant
+        self.tmp = tempfile.TemporaryDirectory()
+        cmd = [args.mitsuba_python, str(HERE / "peer_mitsuba.py"), "--serve", "--variant", variant, "--spp", str(spp),
+               "--max-depth", str(args.max_depth + 1)]
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"mitsuba {variant} did not start")
+
+    def render(self, spp, seed, np):
+        out = Path(self.tmp.name) / "img.npy"
+        self.proc.stdin.write(json.dumps({"spp": spp, "seed": seed, "out": str(out)}) + "\n")
+        self.proc.stdin.flush()
+        r = json.loads(self.proc.stdout.readline())
+        return np.load(out), r["seconds"]
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+        self.tmp.cleanup()
+
+
+def median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def row(renderer, name, spp, seconds, errors, ref, npix, np, rays_per_sample=None, extra=None):
+    sec = median(seconds)
+    e = median(errors)
+    r = {"renderer": renderer, "scene": name, "spp": spp, "seconds": sec, "samples_per_second": npix * spp / sec,
+         "rays_per_sample": rays_per_sample, "rmse": e, "rel_rmse": e / float(np.mean(ref)),
+         "efficiency": 1.0 / (e * e * sec)}
+    r.update(extra or {})
+    return r
+
+
+def bench(name, scene, ref, args, render, np):
+    """Rounds of back-to-back renders: photometria at ``--threads``, at 1 thread (scaling), then
+    each Mitsuba variant (mitsuba scene, with ``--mitsuba-python``), seed = round. Medians over
+    the rounds; the ratios are medians of the per-round ratios (the load of a shared machine
+    drifts between rounds, not much within one)."""
+    pm_ = Photometria(scene, args, render)
+    npix = scene.render.width * scene.render.height
+    rows, summary = [], []
+    variants = args.mitsuba_variants if (name == "mitsuba" and args.mitsuba_python) else []
+    for spp in args.spp:
+        servers = [MitsubaServer(args, v, spp) for v in variants]
+        p_sec, p_err, p_cpu, s1_sec, s1_cpu = [], [], [], [], []
+        m_sec = {v: [] for v in variants}
+        m_err = {v: [] for v in variants}
+        ratios = {v: [] for v in variants}
+        sps_ratios = {v: [] for v in variants}
+        stats = {}
+        try:
+            for r in range(args.repeat):
+                rgb, sec, cpu, stats = pm_.render(spp, r, args.threads)
+                p_sec.append(sec)
+                p_cpu.append(cpu)
+                p_err.append(rmse(rgb, ref, np))
+                if args.threads > 1 and not args.no_scaling:
+                    _rgb1, sec1, cpu1, _ = pm_.render(spp, r, 1)
+                    s1_sec.append(sec1)
+                    s1_cpu.append(cpu1)
+                for srv in servers:
+                    img, msec = srv.render(spp, r, np)
+                    e = rmse(img, ref, np)
+                    m_sec[srv.variant].append(msec)
+                    m_err[srv.variant].append(e)
+                    ratios[srv.variant].append((e * e * msec) / (p_err[-1] ** 2 * sec))
+                    sps_ratios[srv.variant].append(msec / sec)
+        finally:
+            for srv in servers:
+                srv.close()
+        rows.append(row("photometria", name, spp, p_sec, p_err, ref, npix, np, stats["rays"] / stats["paths"]))
+        if s1_sec:
+            rows.append(row("photometria, 1 thread", name, spp, s1_sec, p_err, ref, npix, np,
+                            stats["rays"] / stats["paths"]))
+            summary.append(f"[{name} {spp} spp] 1 → {args.threads} threads: wall-clock speed-up "
+                           f"{median([a / b for a, b in zip(s1_sec, p_sec)]):.2f}×, CPU time "
+                           f"{median(p_cpu) / median(s1_cpu):.2f}× the 1-thread render's "
+                           f"(1.00 = no parallel overhead)")
+        for v in variants:
+            rows.append(row(f"mitsuba {v}", name, spp, m_sec[v], m_err[v], ref, npix, np))
+            summary.append(f"[{name} {spp} spp] photometria / mitsuba {v}: {median(ratios[v]):.2f}× the samples per "
+                           f"second at equal noise (1/(RMSE²·s), median of {args.repeat} back-to-back pairs; "
+                           f"samples per second {median(sps_ratios[v]):.2f}×, RMSE at equal spp "
+                           f"{median(p_err):.4f} vs {median(m_err[v]):.4f})")
+    return rows, summary
 
 
 def show(rows):
@@ -185,7 +258,7 @@ def main():
     import photometria as pm
     from photometria.rendering import render
 
-    rows = []
+    rows, summary = [], []
     scenes = ("measured", "mitsuba") if args.scene == "both" else (args.scene,)
     for name in scenes:
         if name == "measured":
@@ -193,12 +266,15 @@ def main():
         else:
             scene = mitsuba_scene(mitsuba_description(args.mitsuba_python), pm, np)
         ref = reference(name, scene, args, render, np)
-        rows += bench_photometria(name, scene, ref, args, render, np)
-        if name == "mitsuba" and args.mitsuba_python:
-            rows += bench_mitsuba(ref, args, np)
+        r, s = bench(name, scene, ref, args, render, np)
+        rows += r
+        summary += s
     print(f"\n256×256, photometria max_depth {args.max_depth} (= Mitsuba max_depth {args.max_depth + 1}), "
           f"{args.threads} threads, median of {args.repeat}; RMSE against {args.ref_spp} spp of photometria")
     show(rows)
+    print()
+    for line in summary:
+        print(line)
     if not args.mitsuba_python:
         print("\nMitsuba 3.9.1 not run here; shared/PEERS.md's figures for mi.cornell_box() on the 2-core "
               "machine (not measured in this run):")

@@ -5,6 +5,8 @@ Run with a Python that has ``mitsuba`` (never a photometria dependency), e.g.
     "$PEERENV/bin/python" bench/peer_mitsuba.py --scene            # the scene as JSON (for photometria)
     "$PEERENV/bin/python" bench/peer_mitsuba.py --variant llvm_ad_rgb --spp 64 --repeat 3 --out img.npy
 
+``--serve`` keeps one warm renderer and renders on request (JSON lines on stdin and stdout), so
+that bench/path_cornell.py can time Mitsuba and photometria alternately, back to back.
 ``--scene`` prints the scene's shapes (type, 4×4 to_world, reflectance, radiance) and camera as
 JSON so that bench/path_cornell.py can build the very same scene for photometria. A render
 prints JSON ``{"variant", "spp", "seconds": [...], "samples_per_second"}`` and saves the last
@@ -60,6 +62,27 @@ def describe(mi):
     return {"shapes": shapes, "camera": camera, "max_depth": d["integrator"]["max_depth"]}
 
 
+def serve(mi, scene, args):
+    """Renders on request, so that a benchmark can interleave them with its own: each stdin line
+    ``{"spp": N, "seed": S, "out": PATH}`` renders once (timed as above) and answers
+    ``{"seconds": t, "samples_per_second": r}`` on stdout; the first line out says it is ready."""
+    import sys
+    np.asarray(mi.render(scene, spp=args.spp, seed=args.seed + 1000))    # warm-up
+    print(json.dumps({"ready": args.variant}), flush=True)
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        req = json.loads(line)
+        spp = int(req.get("spp", args.spp))
+        t0 = time.perf_counter()
+        img = np.asarray(mi.render(scene, spp=spp, seed=int(req.get("seed", 0))), dtype=np.float32)
+        sec = time.perf_counter() - t0
+        if req.get("out"):
+            np.save(req["out"], img[..., :3])
+        h, w = img.shape[:2]
+        print(json.dumps({"seconds": sec, "samples_per_second": w * h * spp / sec}), flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", action="store_true", help="print the scene as JSON and exit")
@@ -69,6 +92,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="save the last image here (.npy)")
+    ap.add_argument("--serve", action="store_true",
+                    help="render on request: one JSON line per render on stdin, one JSON line back")
     args = ap.parse_args()
 
     import mitsuba as mi
@@ -78,6 +103,9 @@ def main():
         return
     mi.set_variant(args.variant)
     scene = mi.load_dict(scene_dict(mi, args.spp, args.max_depth))
+    if args.serve:
+        serve(mi, scene, args)
+        return
     # Warm-up: compiles the kernels (llvm) and touches everything once.
     np.asarray(mi.render(scene, spp=args.spp, seed=args.seed + 1000))
     times = []

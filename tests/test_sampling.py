@@ -24,6 +24,7 @@ from photometria.scene import AreaLight
 from photometria.shading import records as R
 from photometria.shading.area import sample_area_light
 from photometria.shading.models import brdf_normalized
+from photometria.trace.rng import pixel_key, sobol2, stratified2
 from photometria.trace import sampling as S
 
 ALPHA = 1e-3          # significance level of the χ² tests
@@ -449,3 +450,72 @@ def test_uniform_triangle_chi2():
                       minlength=k * k)
     stat, dof, p = pearson(obs, np.full(k * k, N_SAMPLES / (k * k)))
     assert p > ALPHA, f"triangle: χ² = {stat:.1f} (dof {dof}), p = {p:.2e}"
+
+
+# ----------------------------------------------------------------------------------------------
+# Stratified pairs (rng.stratified2): shuffled, Owen-scrambled Sobol points per pixel
+
+
+def _sobol2_reference(i):
+    """The first two Sobol dimensions by their definition: x is the van der Corput radical inverse
+    of i, y the XOR of the direction numbers v_k = v_{k−1} ^ (v_{k−1} >> 1), v_0 = 1/2, of i's set bits."""
+    x = sum(((i >> k) & 1) << (31 - k) for k in range(32))
+    y, v = 0, 1 << 31
+    for k in range(32):
+        if (i >> k) & 1:
+            y ^= v
+        v ^= v >> 1
+    return x, y
+
+
+def test_sobol_pair_against_its_definition():
+    for i in list(range(70)) + [2**20 + 5, 2**31 + 12345, 2**32 - 1]:
+        x, y = sobol2(np.uint64(i))
+        assert (int(x), int(y)) == _sobol2_reference(i), i
+    assert [int(sobol2(np.uint64(i))[1]) / 2**32 for i in range(1, 6)] == [0.5, 0.75, 0.25, 0.625, 0.125]
+
+
+@njit(cache=True)
+def _stratified_block(seed, pixels, first, n, bounce, dim):
+    """stratified2 of samples first … first + n − 1 of each pixel: (pixels × n) × 2."""
+    out = np.empty((pixels.shape[0] * n, 2))
+    for a in range(pixels.shape[0]):
+        k = pixel_key(np.uint64(seed), pixels[a])
+        for j in range(n):
+            out[a * n + j, 0], out[a * n + j, 1] = stratified2(k, first + j, bounce, dim)
+    return out
+
+
+def _stratified_points(seed, pixel, first, n, bounce, dim):
+    pixels = np.atleast_1d(np.asarray(pixel, dtype=np.int64))
+    return _stratified_block(seed, pixels, first, n, bounce, dim)
+
+
+@pytest.mark.parametrize("pixel,bounce,dim,first,m", [(0, 0, 0, 0, 6), (17, 1, 1, 0, 6), (99, 3, 2, 0, 8),
+                                                      (5, 2, 4, 16, 4), (5, 2, 4, 64, 6)])
+def test_stratified_pairs_are_nets(pixel, bounce, dim, first, m):
+    """Any aligned block of 2^m samples of a pixel (so the first 2^m, and a pass 16..31) puts one
+    point in each cell of every 2^a × 2^(m−a) grid: a (0, m, 2)-net."""
+    P = _stratified_points(7, pixel, first, 2 ** m, bounce, dim)
+    assert np.all((P >= 0) & (P < 1))
+    for a in range(m + 1):
+        cells = np.floor(P[:, 0] * 2 ** a) * 2 ** (m - a) + np.floor(P[:, 1] * 2 ** (m - a))
+        assert len(np.unique(cells)) == 2 ** m, a
+
+
+def test_stratified_pairs_are_uniform_and_independent_across_pixels_and_dimensions():
+    """Sample j of many pixels: uniform on the unit square (χ² over 16×16 cells within 5 standard
+    deviations of its mean), and uncorrelated with another dimension and another bounce."""
+    n_pix = 20000
+    q = np.arange(n_pix)
+    A = _stratified_points(1, q, 3, 2, 1, 2)
+    B = _stratified_points(1, q, 3, 2, 1, 1)
+    C = _stratified_points(1, q, 3, 2, 2, 2)
+    H, _, _ = np.histogram2d(A[:, 0], A[:, 1], bins=16, range=[[0, 1], [0, 1]])
+    e = A.shape[0] / 256
+    chi2 = float(((H - e) ** 2 / e).sum())
+    assert abs(chi2 - 255) < 5 * math.sqrt(2 * 255), chi2
+    sd = 1.0 / math.sqrt(A.shape[0])
+    for other in (B, C):
+        for c in range(2):
+            assert abs(np.corrcoef(A[:, c], other[:, c])[0, 1]) < 5 * sd

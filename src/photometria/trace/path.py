@@ -33,8 +33,12 @@ normal (the face normal where ``normals = "face"``), both flipped where the geom
 faces away from the incoming ray; rays leave the surface 1e-5 × the scene's size off it along the
 geometric normal, on the side they go to.
 
-Random numbers come from ``rng``: a hash of (seed, pixel, sample, bounce, dimension), so the
-image does not depend on the thread count nor on how the work is cut into batches and chunks.
+Random numbers come from ``rng``: pure functions of (seed, pixel, sample, bounce, dimension), so
+the image does not depend on the thread count nor on how the work is cut into batches, chunks or
+passes. The 2D samples (pixel position, light point, next direction, environment direction) are
+each pixel's own shuffled, Owen-scrambled Sobol points (``rng.stratified2``): stratified over the
+samples of a pixel, uniform each, so the estimator stays unbiased with less noise than
+independent numbers; light choice, lobe choice and Russian roulette use independent hashes.
 """
 
 from __future__ import annotations
@@ -53,7 +57,8 @@ from ..shading.models import brdf_normalized_terms, specular_normalization
 from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
 from ..shading.texture import sample_texture
 from .embree import closest_hit, occluded, ray_buffer
-from .rng import D_DIR, D_ENV, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, path_key, uniform, uniform2
+from .rng import (D_DIR, D_ENV, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, pixel_key, sample_key, stratified2,
+                  uniform, uniform2)
 from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
                        sample_mixture, to_world)
 
@@ -149,13 +154,15 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
     for r in range(m):
         p = p0 + r
         q = pix0 + p % npix
-        key = path_key(seed, q, s0 + p // npix)
+        sample = s0 + p // npix
+        pk = pixel_key(seed, q)
+        key = sample_key(pk, sample)
         # The camera ray, jittered over the pixel square (SPEC §5): perspective through
         # ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) at distance 1; orthographic from
         # eye + x·h·W/H·right + y·h·up along forward, h the half height.
         i = q % W
         j = q // W
-        ux, uy = uniform2(key, 0, D_PIXEL)
+        ux, uy = stratified2(pk, sample, 0, D_PIXEL)
         x = 2.0 * (i + ux) / W - 1.0
         y = 1.0 - 2.0 * (j + uy) / H
         if ortho:
@@ -332,7 +339,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
             if use_area:
                 lk = _pick_light(light_cdf, u_pick)
                 rec = area[lk]
-                u1, u2 = uniform2(key, k, D_LIGHT)
+                u1, u2 = stratified2(pk, sample, k, D_LIGHT)
                 y0, y1, y2, m0, m1, m2, pdf_area = sample_area_light(rec, area_tris, area_tri_cdf, u1, u2)
                 e0 = y0 - x0
                 e1 = y1 - x1
@@ -379,7 +386,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
             # Next-event estimation, the ambient environment: one cosine-weighted direction about
             # n (pdf cos θ/π), MIS against BRDF sampling (whose escaping rays see it too).
             if use_env and strategy != 2:
-                u1, u2 = uniform2(key, k, D_ENV)
+                u1, u2 = stratified2(pk, sample, k, D_ENV)
                 hx, hy, hz = cosine_hemisphere(u1, u2)
                 if hz > 0.0:
                     lx, ly, lz = to_world(n0, n1, n2, hx, hy, hz)
@@ -409,7 +416,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                             L1 += c1
                             L2 += c2
             # BRDF sampling: the continuation of the path.
-            u1, u2 = uniform2(key, k, D_DIR)
+            u1, u2 = stratified2(pk, sample, k, D_DIR)
             if lambert:
                 # Cosine-weighted: pdf = cos θ/π, so f·cos θ/pdf = kd exactly.
                 hx, hy, hz = cosine_hemisphere(u1, u2)
