@@ -120,8 +120,14 @@ def _area_terms(cs, ray_scene, px, normalized, threads, only, shadows):
     return terms
 
 
-def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
+def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> dict:
+    """pick's dict for pixel (x, y) of the compiled scene; ``scene`` (the Scene it was compiled
+    from) numbers the lights as the scene does (``lights.N``)."""
     st = cs.settings
+    from .scene import AreaLight
+    scene_lights = list(scene.lights) if scene is not None else []
+    punctual_index = [i for i, l in enumerate(scene_lights) if not isinstance(l, AreaLight)]
+    area_index = [i for i, l in enumerate(scene_lights) if isinstance(l, AreaLight)]
     if not (0 <= x < st.width and 0 <= y < st.height):
         raise PhotometriaError(f"pixel ({x}, {y}) is outside the {st.width}×{st.height} image",
                                f"0 ≤ x < {st.width}, 0 ≤ y < {st.height}", key="pick")
@@ -174,7 +180,8 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
         _, ch, _ = px.resolve(cs, ti)
         lx, ly, lz, dist, e0, e1, e2 = light_arrival(rec, where[0], where[1], where[2])
         visible = float(np.mean(vis[:, i])) if k else 1.0
-        entries.append(_entry(_LIGHT_TYPES.get(int(rec[L_TYPE]), "point"), i, n, v, (lx, ly, lz),
+        entries.append(_entry(_LIGHT_TYPES.get(int(rec[L_TYPE]), "point"),
+                              punctual_index[i] if i < len(punctual_index) else i, n, v, (lx, ly, lz),
                               np.array([e0, e1, e2]) * visible, visible, ch))
     for a in range(cs.n_area_lights):
         ta = _area_terms(cs, ray_scene, px, normalized, threads, a, st.shadows)
@@ -185,7 +192,10 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
         lum_free = ch_free[_CH["illuminance"]:_CH["illuminance"] + 3].sum()
         visible = float(lum / lum_free) if lum_free > 0 else (1.0 if lum == 0 else 0.0)
         l = _unit(cs.area_lights[a, A_CENTER:A_CENTER + 3] - where)
-        e = _entry("area", L + a, n, v, l, ch[_CH["illuminance"]:_CH["illuminance"] + 3], visible, ch)
+        # [[lights]] area lights are the first records, then emitting objects (index None).
+        index = area_index[a] if a < len(area_index) else None
+        e = _entry("area" if index is not None else "emitter", index, n, v, l,
+                   ch[_CH["illuminance"]:_CH["illuminance"] + 3], visible, ch)
         entries.append(e)
 
     material = cs.material_list[int(px.pmat[0])]

@@ -203,4 +203,4 @@ class Renderer:
         with self._lock:
             settings = dataclasses.replace(self._scene.render, samples=1, renderer="raster")
             settings, threads, cs, ray_scene = self._prepare(settings)
-            return explain_pixel(cs, ray_scene, threads, int(x), int(y))
+            return explain_pixel(cs, ray_scene, threads, int(x), int(y), scene=self._scene)
