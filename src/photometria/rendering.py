@@ -50,7 +50,8 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
     ray_scene = _ray_scene(cs) if cs.n_triangles and needs_rays else None
     if settings.renderer == "raster":
         from .raster.renderer import render_raster
-        rgb, out_aovs = render_raster(cs, ray_scene, threads, progress, want_aovs=aovs != () and aovs != [])
+        wanted = frozenset(RASTER_AOV_NAMES if aovs == "all" else aovs)
+        rgb, out_aovs = render_raster(cs, ray_scene, threads, progress, aovs=wanted, state=None)
     else:
         from .trace.path import render_path
         wrapped = None

@@ -17,7 +17,6 @@ position, normals, colours — is interpolated from those later.
 from __future__ import annotations
 
 import math
-import threading
 
 import numpy as np
 from numba import njit, prange
@@ -296,18 +295,16 @@ def rasterize_tiles(F, sx, sy, zc, ortho, n_tris, piece_tri, piece_x, piece_y, p
                         g_b2[j, i, s] = b2
 
 
-_SCRATCH = threading.local()
-
-
-def _gbuffer_arrays(H, W, S):
-    """The z-buffer's arrays, kept per thread between renders of the same size: refilling them
-    costs a memset, fresh ones cost page faults on every 4 KiB (most of a small scene's frame).
-    The G-buffer never leaves the renderer, so reuse is safe; b1, b2 are only read where tri ≥ 0."""
-    held = getattr(_SCRATCH, "arrays", None)
+def _gbuffer_arrays(state, H, W, S):
+    """The z-buffer's arrays, kept in the caller's ``state`` between renders of the same size:
+    refilling them costs a memset, fresh ones cost page faults on every 4 KiB. The G-buffer never
+    leaves the renderer, so reuse is safe; b1, b2 are only read where tri ≥ 0."""
+    held = getattr(state, "gbuffer", None) if state is not None else None
     if held is None or held[0].shape != (H, W, S):
         held = (np.empty((H, W, S), dtype=np.int32), np.zeros((H, W, S)), np.zeros((H, W, S)),
                 np.empty((H, W, S)))
-        _SCRATCH.arrays = held
+        if state is not None:
+            state.gbuffer = held
     return held
 
 
@@ -320,8 +317,9 @@ class GBuffer:
         self.b2 = b2
 
 
-def rasterize(cs, width: int, height: int, sample_off: np.ndarray) -> GBuffer:
-    """Resolve visibility of the compiled scene's triangles for every pixel sample."""
+def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None) -> GBuffer:
+    """Resolve visibility of the compiled scene's triangles for every pixel sample (``state``: see
+    ``render_raster``)."""
     cam = cs.camera
     W, H, S = width, height, sample_off.shape[0]
     aspect = W / H
@@ -332,7 +330,7 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray) -> GBuffer:
     sx_den = sy_den * aspect
     P, F = cs.positions, cs.faces
     nv, nt = P.shape[0], F.shape[0]
-    g_tri, g_b1, g_b2, g_key = _gbuffer_arrays(H, W, S)
+    g_tri, g_b1, g_b2, g_key = _gbuffer_arrays(state, H, W, S)
     g_tri.fill(-1)
     if nt == 0:
         return GBuffer(g_tri, g_b1, g_b2)

@@ -9,22 +9,32 @@ from ..shading.records import REFLECTION_CLASSIC, REFLECTION_NORMALIZED
 from .rasterize import rasterize
 from ..shading.records import AREA_COLS, M_KD
 from .area import shade_area_lights
-from .resolve import AOV_CHANNELS, N_CHANNELS, resolve
+from .resolve import AOV_CHANNELS, resolve
 from .samples import pixel_sample_offsets
 from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility
 
 
-def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
-    """Render a compiled scene; returns (rgb float32 H×W×3, aovs dict of float32 arrays; only
-    ``depth`` unless ``want_aovs``)."""
+# The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
+RASTER_AOVS = AOV_CHANNELS + ("depth",)
+
+
+def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), state=None):
+    """Render a compiled scene; returns (rgb float32 H×W×3, {name: float32 array}).
+
+    ``aovs``: the names of the AOVs to compute (of RASTER_AOVS; others are ignored), each
+    H×W×3 (``depth`` H×W); nothing is computed or written for an AOV not named.
+    ``state``: a ``types.SimpleNamespace`` owned by the caller (a session) where the renderer
+    keeps the buffers it reuses from one frame to the next (z-buffer, scratch); None for a
+    one-off render. The returned arrays are always fresh (never reused by a later frame).
+    """
     st = cs.settings
     W, H = st.width, st.height
     cam = cs.camera
     tick = progress or (lambda stage: None)
     sample_off = pixel_sample_offsets(st.samples)
 
-    g = rasterize(cs, W, H, sample_off)
+    g = rasterize(cs, W, H, sample_off, state)
     tick("rasterize")
 
     P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
@@ -59,14 +69,16 @@ def render_raster(cs, ray_scene, threads: int, progress=None, want_aovs=True):
     tick("shade")
 
     rgb = np.empty((H, W, 3), dtype=np.float32)
-    chans = np.empty((H, W, N_CHANNELS) if want_aovs else (1, 1, N_CHANNELS), dtype=np.float32)
-    depth = np.empty((H, W), dtype=np.float32)
+    want = np.array([name in aovs for name in RASTER_AOVS], dtype=np.bool_)
+    chans = tuple(np.empty((H, W, 3) if w else (1, 1, 3), dtype=np.float32) for w in want[:-1])
+    depth = np.empty((H, W) if want[-1] else (1, 1), dtype=np.float32)
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
     resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, cs.tri_shading,
-            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want_aovs)
+            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want)
     tick("resolve")
-    aovs = {name: chans[:, :, 3 * k:3 * k + 3] for k, name in enumerate(AOV_CHANNELS)} if want_aovs else {}
-    aovs["depth"] = depth
-    return rgb, aovs
+    out = {name: chans[k] for k, name in enumerate(AOV_CHANNELS) if want[k]}
+    if want[-1]:
+        out["depth"] = depth
+    return rgb, out

@@ -45,10 +45,12 @@ def _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, 
 @njit(cache=True, parallel=True)
 def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, tri_shading,
             albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
-            want_chans):
-    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), ``chans`` (H, W, N_CHANNELS: the
-    AOV_CHANNELS × 3) and ``depth`` (H, W: mean distance along the camera ray over samples that hit,
-    +inf if none). An emitter seen from its emitting side adds its radiance (the ``emission`` AOV).
+            want):
+    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of
+    (H, W, 3) arrays in AOV_CHANNELS order) and ``depth`` (H, W: mean distance along the camera ray
+    over samples that hit, +inf if none). ``want`` (len(AOV_CHANNELS) + 1 flags, depth last) says
+    which AOVs to write; the others are never touched (they may be 1×1 placeholders).
+    An emitter seen from its emitting side adds its radiance (the ``emission`` AOV).
     ``albedo`` (P, 3) is each shading point's kd (textured): a Phong sample's own, a flat
     triangle's, Gouraud's interpolated from the vertices like the colours."""
     H, W, S = g_tri.shape
@@ -117,8 +119,11 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X
                                                eye, fwd, ortho, acc)
             for d in range(3):
                 rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + acc[18 + d] + miss * background[d]) * inv_s
-            hits = S - miss
-            depth[j, i] = dsum / hits if hits > 0 else np.inf
-            if want_chans:
-                for k in range(21):
-                    chans[j, i, k] = acc[k] * inv_s
+            if want[7]:
+                hits = S - miss
+                depth[j, i] = dsum / hits if hits > 0 else np.inf
+            for c in range(7):
+                if want[c]:
+                    out = chans[c]
+                    for d in range(3):
+                        out[j, i, d] = acc[3 * c + d] * inv_s
