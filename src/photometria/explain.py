@@ -16,7 +16,7 @@ import numpy as np
 from .errors import PhotometriaError
 from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
-from .raster.resolve import AOV_CHANNELS, N_CHANNELS, resolve
+from .raster.resolve import AOV_CHANNELS, resolve
 from .raster.samples import pixel_sample_offsets
 from .raster.shade import assign_points, fill_points, gouraud_side, point_textures
 from .raster.shadows import light_visibility
@@ -97,15 +97,17 @@ class _Pixel:
     def resolve(self, cs, terms):
         """(rgb, channels) of the pixel for the given per-point terms."""
         rgb = np.zeros((1, 1, 3), dtype=np.float32)
-        chans = np.zeros((1, 1, N_CHANNELS), dtype=np.float32)
+        chans = tuple(np.zeros((1, 1, 3), dtype=np.float32) for _ in AOV_CHANNELS)
         depth = np.zeros((1, 1), dtype=np.float32)
+        want = np.ones(len(AOV_CHANNELS) + 1, dtype=np.bool_)
         area = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
         albedo = np.ascontiguousarray(cs.materials[self.pmat, M_KD:M_KD + 3] * self.ptex)
         resolve(self.g_tri, self.g_b1, self.g_b2, self.sample_point, self.tri_point, self.vert_point, terms,
                 self.NS, self.X, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, albedo,
                 cs.tri_light, area, cs.n_area_lights > 0, cs.camera.eye, cs.camera.forward, cs.camera.orthographic,
-                np.asarray(cs.settings.background, dtype=np.float64), rgb, chans, depth, True)
-        return rgb[0, 0].astype(np.float64), chans[0, 0].astype(np.float64), float(depth[0, 0])
+                np.asarray(cs.settings.background, dtype=np.float64), rgb, chans, depth, want)
+        flat = np.concatenate([c[0, 0] for c in chans]).astype(np.float64)
+        return rgb[0, 0].astype(np.float64), flat, float(depth[0, 0])
 
 
 def _area_terms(cs, ray_scene, px, normalized, threads, only, shadows):
