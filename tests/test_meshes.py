@@ -308,6 +308,70 @@ def test_ply_index_out_of_range_and_nan(tmp_path):
         load_mesh(write(tmp_path, "b.ply", PLY.format(normals="", rows=rows.replace("1 1 0", "1 nan 0"))))
 
 
+def binary_ply(path, V, F, normals=None, colors=None, endian="<"):
+    """A binary PLY written field by field with numpy (as scanners, MeshLab, Open3D and trimesh
+    write them by default): float x y z [nx ny nz] [uchar red green blue], uchar-int face lists."""
+    fields = [("x", "f4"), ("y", "f4"), ("z", "f4")]
+    if normals is not None:
+        fields += [("nx", "f4"), ("ny", "f4"), ("nz", "f4")]
+    if colors is not None:
+        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    rows = np.zeros(len(V), dtype=[(n, endian + t) for n, t in fields])
+    for i, n in enumerate("xyz"):
+        rows[n] = V[:, i]
+        if normals is not None:
+            rows["n" + n] = normals[:, i]
+    if colors is not None:
+        for i, n in enumerate(("red", "green", "blue")):
+            rows[n] = colors[:, i]
+    faces = np.zeros(len(F), dtype=[("n", "u1"), ("i", endian + "i4", (3,))])
+    faces["n"], faces["i"] = 3, F
+    kind = "binary_little_endian" if endian == "<" else "binary_big_endian"
+    types = {"f4": "float", "u1": "uchar"}
+    header = f"ply\nformat {kind} 1.0\nelement vertex {len(V)}\n"
+    header += "".join(f"property {types[t]} {n}\n" for n, t in fields)
+    header += f"element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n"
+    path.write_bytes(header.encode() + rows.tobytes() + faces.tobytes())
+    return path
+
+
+TETRA_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+TETRA_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+
+
+@pytest.mark.parametrize("endian", ["<", ">"])
+@pytest.mark.parametrize("extra", ["plain", "normals", "colors", "both"])
+def test_binary_ply(tmp_path, endian, extra):
+    """Regression: every binary PLY crashed reading its normals (a numpy record array, not a dict)."""
+    N = TETRA_V - 0.25
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    C = np.array([[255, 0, 0], [0, 255, 0], [0, 0, 255], [9, 9, 9]])
+    p = binary_ply(tmp_path / "t.ply", TETRA_V, TETRA_F, normals=N if extra in ("normals", "both") else None,
+                   colors=C if extra in ("colors", "both") else None, endian=endian)
+    (part,) = quiet_load(p)
+    np.testing.assert_array_equal(part.vertices, TETRA_V)
+    np.testing.assert_array_equal(part.faces, TETRA_F)
+    if extra in ("normals", "both"):
+        np.testing.assert_allclose(part.normals, N, atol=1e-7)
+    else:
+        assert part.normals is None
+
+
+def test_binary_ply_through_toml_cli_and_load_scene(tmp_path, capfd):
+    from photometria import load_scene
+    from photometria.cli import main
+    p = binary_ply(tmp_path / "t.ply", TETRA_V, TETRA_F, normals=TETRA_V - 0.25)
+    (tmp_path / "s.toml").write_text('[camera]\nposition = [2, 2, 3]\nlook_at = [0, 0, 0]\n'
+                                     '[render]\nwidth = 16\nheight = 12\n[[objects]]\nmesh = "t.ply"\n')
+    assert len(load_scene(tmp_path / "s.toml").objects) == 1
+    assert len(load_scene(p).objects) >= 1
+    capfd.readouterr()
+    assert main(["info", str(p)]) == 0
+    assert main(["render", str(tmp_path / "s.toml"), "-o", str(tmp_path / "o.png"), "-q"]) == 0
+    assert main(["render", str(p), "-o", str(tmp_path / "p.png"), "-q", "--width", "16", "--height", "12"]) == 0
+    assert capfd.readouterr().err == ""  # no traceback, and no chatter from trimesh
+
+
 def test_stl_is_welded(tmp_path):
     text = "solid t\n"
     for tri in (((0, 0, 0), (1, 0, 0), (1, 1, 0)), ((0, 0, 0), (1, 1, 0), (0, 1, 0))):

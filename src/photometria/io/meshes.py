@@ -813,15 +813,24 @@ def _load_with_trimesh(path: Path, ext: str):
 
 
 def _ply_normals(mesh, n_vertices: int):
-    """The PLY's own ``nx ny nz`` vertex properties (trimesh's computed normals don't count)."""
-    raw = (mesh.metadata or {}).get("_ply_raw") or {}
-    vert = raw.get("vertex") or {}
-    data = vert.get("data") or {}
+    """The PLY's own ``nx ny nz`` vertex properties (trimesh's computed normals don't count).
+
+    trimesh keeps the raw vertex element as a dict of columns for ASCII files and as one numpy
+    structured array for binary ones: both are indexed by property name.
+    """
+    raw = (mesh.metadata or {}).get("_ply_raw")
+    vert = raw.get("vertex") if isinstance(raw, dict) else None
+    data = vert.get("data") if isinstance(vert, dict) else None
+    if isinstance(data, np.ndarray):
+        names = data.dtype.names or ()
+    elif isinstance(data, dict):
+        names = tuple(data)
+    else:
+        return None
+    if not all(k in names for k in ("nx", "ny", "nz")):
+        return None
     try:
-        if all(k in data for k in ("nx", "ny", "nz")):
-            N = np.column_stack([np.asarray(data[k], dtype=np.float64).reshape(-1) for k in ("nx", "ny", "nz")])
-            if N.shape == (n_vertices, 3):
-                return N
+        N = np.column_stack([np.asarray(data[k], dtype=np.float64).reshape(-1) for k in ("nx", "ny", "nz")])
     except (TypeError, ValueError):
-        pass
-    return None
+        return None
+    return N if N.shape == (n_vertices, 3) else None
