@@ -127,8 +127,8 @@ def assert_error(rc, err, *fragments, file=None, line=None):
     last = lines[-1]
     m = ERROR_LINE.match(last)
     assert m, f"not a photometria error line: {last!r}"
-    for before in lines[:-1]:  # only warnings (or a usage line) may come before the error
-        assert before.startswith(("photometria: warning:", "usage:")), before
+    for before in lines[:-1]:  # only warnings may come before the error
+        assert before.startswith("photometria: warning:"), before
     if file is not None:
         assert m.group("file") is not None and m.group("file").endswith(str(file)), last
     if line is not None:
@@ -395,31 +395,37 @@ BAD_FLAGS = [
     (["--normals", "fase"], ["--normals", 'did you mean "face"']),
     (["--reflection", "normalised"], ["--reflection", 'did you mean "normalized"']),
     (["--tonemap", "ace"], ["--tonemap"]),
-    (["--width", "0"], ["--width 0", "16384"]),
-    (["--width", "16385"], ["--width 16385", "16384"]),
-    (["--width", "100000"], ["--width 100000"]),
-    (["--height", "-1"], ["--height -1"]),
-    (["--width", "abc"], ["--width 'abc'", "integer"]),
-    (["--width", "1e16"], ["--width"]),
-    (["--exposure", "nan"], ["--exposure nan", "finite"]),
-    (["--exposure", "inf"], ["--exposure inf"]),
-    (["--exposure", "1e16"], ["--exposure"]),
-    (["--threads", "0"], ["--threads 0"]),
-    (["--spp", "0"], ["--spp 0"]),
-    (["--samples", "0"], ["--samples 0"]),
-    (["--max-depth", "-1"], ["--max-depth -1"]),
-    (["--seed", "-1"], ["--seed -1"]),
-    (["--aov", "difuse"], ["--aov", 'did you mean "diffuse"']),
-    (["--aov", "bogus"], ["--aov", "bogus"]),
+    (["--width", "0"], ["--width: 0 is out of range (an integer in 1..16384)"]),
+    (["--width", "16385"], ["--width: 16385 is out of range", "16384"]),
+    (["--width", "100000"], ["--width: 100000"]),
+    (["--height", "-1"], ["--height: -1"]),
+    (["--width", "abc"], ["--width: 'abc' is not an integer (an integer, e.g. --width 640)"]),
+    (["--width", "1e16"], ["--width: "]),
+    (["--exposure", "nan"], ["--exposure: nan", "finite"]),
+    (["--exposure", "inf"], ["--exposure: inf"]),
+    (["--exposure", "1e16"], ["--exposure: "]),
+    (["--exposure", "x"], ["--exposure: 'x' is not a number (a number, e.g. --exposure"]),
+    (["--threads", "0"], ["--threads: 0"]),
+    (["--spp", "0"], ["--spp: 0 is out of range (an integer in 1..1048576)"]),
+    (["--samples", "0"], ["--samples: 0"]),
+    (["--max-depth", "-1"], ["--max-depth: -1"]),
+    (["--seed", "-1"], ["--seed: -1"]),
+    (["--checkpoint", "0"], ["--checkpoint: 0 is out of range"]),
+    (["--renderer", "path", "--aov", "illuminance"], ["--aov: 'illuminance' is not produced by the path renderer"]),
+    (["--aov", "difuse"], ["--aov: ", 'did you mean "diffuse"']),
+    (["--aov", "bogus"], ["--aov: ", "bogus"]),
     (["--shadows"], ['did you mean "--no-shadows"']),
-    (["--exposure"], ["--exposure needs a value"]),
+    (["--exposure"], ["--exposure: no value given"]),
     (["extra.toml", "more.toml"], ["unexpected argument"]),
 ]
 
 
 @pytest.mark.parametrize("argv,fragments", BAD_FLAGS, ids=[" ".join(a) for a, _ in BAD_FLAGS])
 def test_bad_flag(capsys, here, argv, fragments):
-    render_error(capsys, here, *argv, says=fragments)
+    last = render_error(capsys, here, *argv, says=fragments)
+    if argv[0].startswith("--") and "did you mean" not in fragments[0]:
+        # One shape for every flag error: "--flag: what is wrong (what was expected)".
+        assert re.match(r"^photometria: error: --[a-z-]+: \S.* \(.+\)$", last), last
 
 
 def test_unknown_command_and_no_command(capsys, here):
@@ -428,6 +434,8 @@ def test_unknown_command_and_no_command(capsys, here):
     rc = cli.main([])
     out, err = capsys.readouterr()
     assert_error(rc, err, "no command")
+    assert err.count("\n") == 1, err  # one line: no usage dump before it
+    assert "render, info" in err and "--help" in err
 
 
 def test_unknown_output_format(capsys, here):
@@ -495,7 +503,9 @@ def test_out_of_memory_is_a_clear_error(capsys, here, monkeypatch):
         raise MemoryError()
 
     monkeypatch.setattr(render_module, "render", no_memory)
-    render_error(capsys, here, says=["out of memory"])
+    render_error(capsys, here, file="built-in demo scene", says=["out of memory"])
+    (here / "s.toml").write_text(SCENE)
+    render_error(capsys, here, "s.toml", file="s.toml", says=["out of memory"])
 
 
 def test_not_yet_supported_features_are_clear(capsys, here):
@@ -601,3 +611,53 @@ def test_ascii_only_stdout_does_not_crash(here):
     r = subprocess.run([sys.executable, "-m", "photometria", "info"], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     assert "triangles:" in r.stdout
+
+
+# ------------------------------------------------------------------ Ctrl-C
+
+class _CtrlC:
+    """A progress callback that presses Ctrl-C once ``after`` path-tracing reports have come."""
+
+    def __init__(self, *a, after=2, **k):
+        self.calls, self.after = 0, after
+
+    def __call__(self, stage, fraction=None):
+        if stage == "path tracing":
+            self.calls += 1
+            if self.calls == self.after:
+                raise KeyboardInterrupt
+
+    def close(self):
+        pass
+
+
+def test_ctrl_c_in_the_path_tracer_writes_the_samples_done_and_says_so(capsys, here, monkeypatch):
+    monkeypatch.setattr(progress, "Progress", _CtrlC)
+    rc, out, err = run(capsys, "render", "--renderer", "path", "--spp", "16", "-o", "p.exr", "-q", *SIZE)
+    assert rc == 130, err
+    m = re.fullmatch(r"photometria: interrupted: wrote p\.exr with (\d+) of 16 samples per pixel \(32×24, .* s\)\n", err)
+    assert m, err
+    assert 1 <= int(m.group(1)) < 16
+    assert read_exr(here / "p.exr").shape == (24, 32, 3)
+
+
+def test_ctrl_c_elsewhere_writes_nothing(capsys, here, monkeypatch):
+    render_module = importlib.import_module("photometria.rendering")
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(render_module, "render", interrupted)
+    rc, out, err = run(capsys, "render", "-o", "x.png", *SIZE)
+    assert rc == 130 and err == "photometria: interrupted: nothing written\n"
+    assert files(here) == set()
+
+
+def test_python_render_interrupted_warns_with_the_sample_count():
+    from photometria.rendering import render
+    scene = photometria.load_scene(None)
+    with pytest.warns(photometria.PhotometriaWarning, match=r"interrupted: the image holds \d+ of 16 samples"):
+        image = render(scene, renderer="path", spp=16, width=32, height=24, progress=_CtrlC())
+    assert image.interrupted and 1 <= image.spp < 16
+    image = render(scene, renderer="path", spp=2, width=8, height=6)
+    assert not image.interrupted and image.spp == 2

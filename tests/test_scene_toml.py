@@ -402,7 +402,7 @@ def test_area_light_keys_follow_its_shape():
 def test_negative_intensity_message_is_exact():
     text = '[camera]\nfov = 40\n\n[[lights]]\ntype = "point"\n\n[[lights]]\ntype = "spot"\nintensity = -1\n'
     e = error(text)
-    assert str(e) == "scene.toml:9: lights[2].intensity = -1 is out of range (a number in [0, inf])"
+    assert str(e) == "scene.toml:9: lights[2].intensity = -1 is out of range (a number >= 0)"
     assert e.key == "lights[2].intensity" and e.line == 9
 
 
@@ -562,7 +562,7 @@ def test_errors_name_the_nth_object():
     text = '[[objects]]\nshape = "cube"\n\n[[objects]]\nshape = "cube"\n\n[[objects]]\nshape = "cube"\nsize = -1\n'
     e = error(text)
     assert (e.line, e.key) == (9, "objects[3].size")
-    assert str(e) == "scene.toml:9: objects[3].size = -1 is out of range (a number in (0, inf])"
+    assert str(e) == "scene.toml:9: objects[3].size = -1 is out of range (a number > 0)"
 
 
 def test_messages_use_the_path_as_given(tmp_path):

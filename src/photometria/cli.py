@@ -15,7 +15,7 @@ import warnings
 from pathlib import Path
 
 from . import __version__
-from .errors import PhotometriaError, PhotometriaWarning, did_you_mean
+from .errors import PhotometriaError, PhotometriaWarning, did_you_mean, error_line, warning_line
 from .io.load import load_any
 
 
@@ -38,8 +38,22 @@ def _option_strings(parser) -> list:
     return list(dict.fromkeys(out))
 
 
+def _commands(parser) -> list:
+    """The subcommands' names (other modules register theirs too)."""
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            return list(a.choices)
+    return []
+
+
+def _commands_expected(parser) -> str:
+    """"render, info, ... or --version"."""
+    return ", ".join(_commands(parser)) + " or --version"
+
+
 def _argparse_error(parser, message: str) -> PhotometriaError:
-    """argparse's message, reworded as a photometria error (flag first, with a did-you-mean)."""
+    """argparse's message, reworded as a photometria error in the one shape of every flag error,
+    ``--flag: what is wrong (what was expected)``, with a did-you-mean."""
     help_hint = f"see {parser.prog} --help"
     m = re.match(r"unrecognized arguments: (.*)$", message)
     if m:
@@ -57,16 +71,15 @@ def _argparse_error(parser, message: str) -> PhotometriaError:
         if flag == "command":
             c = re.match(r"invalid choice: '([^']*)'", rest)
             if c:
-                hint = did_you_mean(c.group(1), ("render", "info"))
+                hint = did_you_mean(c.group(1), _commands(parser))
                 return PhotometriaError(f"unknown command {c.group(1)!r}" + (f", {hint}" if hint else ""),
-                                        "render, info or --version")
-        if rest.startswith(flag + " "):
-            # Our own type converters already name the flag: "--width 'abc' is not an integer".
-            expected = "an integer" if rest.endswith("not an integer") else "a number"
-            return PhotometriaError(rest, expected)
+                                        _commands_expected(parser))
+        m = re.match(r"(.*) \(expected: (.*)\)$", rest)
+        if m:  # our own type converters: "'abc' is not an integer (expected: an integer, e.g. --width 640)"
+            return PhotometriaError(m.group(1), m.group(2), key=flag)
         if rest.startswith("expected one argument"):
-            return PhotometriaError(f"{flag} needs a value", help_hint)
-        return PhotometriaError(f"{flag}: {rest}", help_hint)
+            return PhotometriaError("no value given", f"{flag} VALUE; {help_hint}", key=flag)
+        return PhotometriaError(rest, help_hint, key=flag)
     return PhotometriaError(message, help_hint)
 
 
@@ -83,21 +96,21 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--model", help='override every material\'s model: "lambert" | "phong" | "blinn-phong"')
     r.add_argument("--normals", help='override every object\'s normals: "face" | "vertex" | "auto"')
     r.add_argument("--reflection", help='"classic" | "normalized"')
-    r.add_argument("--width", type=_int("--width"))
-    r.add_argument("--height", type=_int("--height"))
-    r.add_argument("--spp", type=_int("--spp"), help="path tracer samples per pixel")
-    r.add_argument("--max-depth", type=_int("--max-depth"), dest="max_depth")
-    r.add_argument("--seed", type=_int("--seed"))
-    r.add_argument("--samples", type=_int("--samples"), help="raster samples per pixel")
+    r.add_argument("--width", type=_int("--width 640"))
+    r.add_argument("--height", type=_int("--height 480"))
+    r.add_argument("--spp", type=_int("--spp 64"), help="path tracer samples per pixel")
+    r.add_argument("--max-depth", type=_int("--max-depth 8"), dest="max_depth")
+    r.add_argument("--seed", type=_int("--seed 0"))
+    r.add_argument("--samples", type=_int("--samples 4"), help="raster samples per pixel")
     r.add_argument("--no-shadows", action="store_true", dest="no_shadows")
-    r.add_argument("--exposure", type=_float("--exposure"), help="EV, PNG only")
+    r.add_argument("--exposure", type=_float("--exposure -1.5"), help="EV, PNG only")
     r.add_argument("--tonemap", help='"clamp" | "reinhard" | "aces" (PNG only)')
     r.add_argument("--aov", action="append", default=[], metavar="NAME",
                    help="also write OUT-stem.NAME.ext: ambient diffuse specular emission normal depth albedo "
                         "illuminance (raster); normal depth albedo variance (path)")
-    r.add_argument("--threads", type=_int("--threads"))
+    r.add_argument("--threads", type=_int("--threads 4"))
     r.add_argument("--ground", action="store_true", help="bare mesh: add a ground plane")
-    r.add_argument("--checkpoint", type=_float("--checkpoint"), metavar="SECONDS",
+    r.add_argument("--checkpoint", type=_float("--checkpoint 60"), metavar="SECONDS",
                    help="path tracer: write the image so far every SECONDS (Ctrl-C also writes it)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
 
@@ -106,21 +119,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _int(flag):
+def _int(example):
+    """An integer flag's converter; ``example`` ("--spp 64") shows a good value in its error."""
     def conv(text):
         try:
             return int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r} is not an integer")
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer (expected: an integer, e.g. {example})")
     return conv
 
 
-def _float(flag):
+def _float(example):
     def conv(text):
         try:
             return float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} {text!r} is not a number")
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected: a number, e.g. {example})")
     return conv
 
 
@@ -136,15 +150,17 @@ def _overrides(args) -> dict:
 
 
 def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
-    """A settings error about ``key`` reworded to name its flag: "--width 0 is out of range"."""
+    """A settings error about ``key`` reworded to name its flag: "--width: 0 is out of range"."""
     flag = "--no-shadows" if key == "shadows" else "--" + key.replace("_", "-")
     expected = e.expected
     if expected and expected.startswith(f"{key} = "):  # 'renderer = "raster"' -> '--renderer raster'
         expected = f"{flag} " + expected[len(key) + 3:].replace('"', "")
+    message = e.message
     for prefix in (f"{key} = {value!r} ", f'{key} = "{value}" ', f"{key} = {value} "):
-        if e.message.startswith(prefix):
-            return PhotometriaError(f"{flag} {value} " + e.message[len(prefix):], expected)
-    return PhotometriaError(f"{flag}: {e.message}", expected)
+        if message.startswith(prefix):
+            message = f"{value} " + message[len(prefix):]
+            break
+    return PhotometriaError(message, expected, key=flag)
 
 
 def _check_flags(overrides: dict) -> None:
@@ -200,14 +216,18 @@ def cmd_render(args) -> int:
         produced = PATH_AOV_NAMES if scene.render.renderer == "path" else RASTER_AOV_NAMES
         for name in args.aov:
             if name not in produced:
-                raise PhotometriaError(f"--aov {name} is not produced by the {scene.render.renderer} renderer",
-                                       "one of " + ", ".join(produced))
+                raise PhotometriaError(f"{name!r} is not produced by the {scene.render.renderer} renderer",
+                                       "one of " + ", ".join(produced), key="--aov")
         checkpoint = None
         if args.checkpoint is not None:
             if not (args.checkpoint > 0 and args.checkpoint < 1e9):
-                raise PhotometriaError(f"--checkpoint {args.checkpoint:g} is out of range", "a number of seconds > 0")
+                raise PhotometriaError(f"{args.checkpoint:g} is out of range", "a number of seconds > 0",
+                                       key="--checkpoint")
             checkpoint = (args.checkpoint, lambda img, spp: img.save(out, aovs=args.aov))
-        image = render(scene, progress=progress, aovs=list(args.aov), checkpoint=checkpoint)
+        with warnings.catch_warnings():
+            # An interrupted render is reported below, with the file it wrote.
+            warnings.filterwarnings("ignore", "render interrupted", PhotometriaWarning)
+            image = render(scene, progress=progress, aovs=list(args.aov), checkpoint=checkpoint)
     except PhotometriaError as e:
         # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
         key = (e.key or "").removeprefix("render.")
@@ -218,9 +238,14 @@ def cmd_render(args) -> int:
         progress.close()
     seconds = time.monotonic() - t0
     written = image.save(out, aovs=aovs)
-    if not args.quiet:
-        print(f"photometria: wrote {', '.join(str(p) for p in written)} "
+    files = ", ".join(str(p) for p in written)
+    if getattr(image, "interrupted", False):
+        # Ctrl-C in the path tracer: the finished samples are written, and said to be partial.
+        print(f"photometria: interrupted: wrote {files} with {image.spp} of {scene.render.spp} samples per pixel "
               f"({image.width}×{image.height}, {seconds:.2f} s)", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        print(f"photometria: wrote {files} ({image.width}×{image.height}, {seconds:.2f} s)", file=sys.stderr)
     return 0
 
 
@@ -233,7 +258,7 @@ def cmd_info(args) -> int:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     if issubclass(category, PhotometriaWarning):
-        print(f"photometria: warning: {message}", file=sys.stderr)
+        print(warning_line(message), file=sys.stderr)
     else:
         print(warnings.formatwarning(message, category, filename, lineno, line), file=sys.stderr, end="")
 
@@ -247,25 +272,29 @@ def main(argv=None) -> int:
             except (ValueError, OSError):
                 pass
     parser = build_parser()
+    args = None
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         warnings.simplefilter("always", PhotometriaWarning)
         try:
             args = parser.parse_args(argv)
             if args.command is None:
-                parser.print_usage(sys.stderr)
-                raise PhotometriaError("no command given", "render [SCENE], info [SCENE] or --version")
+                raise PhotometriaError("no command given", f"{_commands_expected(parser)}; "
+                                       "see photometria --help")
             if args.command == "render":
                 return cmd_render(args)
             return cmd_info(args)
         except PhotometriaError as e:
-            print(f"photometria: error: {e}", file=sys.stderr)
+            print(error_line(e), file=sys.stderr)
             return 2
         except MemoryError:
-            print("photometria: error: out of memory (a smaller --width/--height or --samples)", file=sys.stderr)
+            scene = getattr(args, "scene", None)
+            print(error_line(PhotometriaError(
+                "out of memory", "a smaller --width/--height, --samples or mesh",
+                file=scene if scene is not None else "built-in demo scene")), file=sys.stderr)
             return 2
         except KeyboardInterrupt:
-            print("photometria: error: interrupted", file=sys.stderr)
+            print("photometria: interrupted: nothing written", file=sys.stderr)
             return 130
         except BrokenPipeError:
             # stdout went away (e.g. "photometria info | head -1"): stop quietly, without the

@@ -8,6 +8,8 @@ SPEC §7: ``photometria: error: FILE[:LINE]: what is wrong (what was expected)``
 from __future__ import annotations
 
 import difflib
+import os
+import sys
 import warnings
 
 
@@ -58,8 +60,33 @@ class PhotometriaWarning(UserWarning):
     """Input that works but is probably not what was meant (e.g. kd + ks > 1 when normalized)."""
 
 
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def _outside_stacklevel() -> int:
+    """The ``stacklevel`` of the first frame outside photometria, counted from :func:`warn`'s
+    call of ``warnings.warn``: a warning should point at the user's line that caused it, however
+    deep inside the package it was found."""
+    frame, level = sys._getframe(2), 2
+    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def warn(message: str) -> None:
-    warnings.warn(message, PhotometriaWarning, stacklevel=3)
+    """Warn (PhotometriaWarning) at the caller's line outside photometria."""
+    warnings.warn(message, PhotometriaWarning, stacklevel=_outside_stacklevel())
+
+
+def error_line(error) -> str:
+    """The one line printed for bad input: ``photometria: error: FILE[:LINE]: what is wrong (what
+    was expected)``. Every command prints its errors through this."""
+    return f"photometria: error: {error}".replace("\n", " ")
+
+
+def warning_line(message) -> str:
+    """The one line printed for a warning: ``photometria: warning: ...``."""
+    return f"photometria: warning: {message}".replace("\n", " ")
 
 
 def did_you_mean(word: str, choices) -> str:

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 
 from .compile import compile_scene
-from .errors import PhotometriaError
+from .errors import PhotometriaError, warn
 from .image import Image
 from .scene import Scene
 
@@ -58,12 +58,18 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
             seconds, callback = checkpoint
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
                 Image(rgb_, aovs_, exposure=settings.exposure, tonemap=settings.tonemap), spp_))
-        rgb, out_aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+        stats: dict = {}
+        rgb, out_aovs = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
     if aovs != "all":
         wanted = set(aovs)
         out_aovs = {k: v for k, v in out_aovs.items() if k in wanted}
-    return Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in out_aovs.items()},
-                 exposure=settings.exposure, tonemap=settings.tonemap)
+    image = Image(_saturate(rgb), {k: (v if k == "depth" else _saturate(v)) for k, v in out_aovs.items()},
+                  exposure=settings.exposure, tonemap=settings.tonemap)
+    if settings.renderer == "path":
+        image.spp, image.interrupted = stats.get("spp", settings.spp), bool(stats.get("interrupted"))
+        if image.interrupted:
+            warn(f"render interrupted: the image holds {image.spp} of {settings.spp} samples per pixel")
+    return image
 
 
 _LAST_RAY_SCENE = [None]  # (positions, faces, RayScene) of the last render

@@ -82,6 +82,7 @@ import numpy as np
 from ..errors import PhotometriaError, did_you_mean, warn
 from ..scene import (Camera, DirectionalLight, Material, Object, PointLight, RenderSettings, Scene,
                      SpotLight)
+from ..scene._checks import range_text
 from ..scene.settings import MAX_SIZE
 from .meshes import check_vertices
 
@@ -188,8 +189,8 @@ class GltfDocument:
 
     def integer(self, value, pointer: str, lo: int = 0, hi: Optional[int] = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < lo or (hi is not None and value > hi):
-            rng = f"{lo}..{hi}" if hi is not None else f">= {lo}"
-            raise self.error(pointer, f"= {_show(value)} is not an integer in {rng}", f"an integer {rng}")
+            rng = range_text(lo, hi, False, False, True)
+            raise self.error(pointer, f"= {_show(value)} is not {rng}", rng)
         return value
 
     def number(self, value, pointer: str, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
@@ -202,8 +203,7 @@ class GltfDocument:
         if not math.isfinite(v) or abs(v) > LIMIT:
             raise self.error(pointer, f"= {_show(value)} is not a finite number", f"a magnitude <= {LIMIT:g}")
         if (lo is not None and (v < lo or (lo_open and v == lo))) or (hi is not None and (v > hi or (hi_open and v == hi))):
-            rng = ("(" if lo_open else "[") + _g(lo, "-inf") + ", " + _g(hi, "inf") + (")" if hi_open else "]")
-            raise self.error(pointer, f"= {_show(value)} is out of range", f"a number in {rng}")
+            raise self.error(pointer, f"= {_show(value)} is out of range", range_text(lo, hi, lo_open, hi_open, False))
         return v
 
     def numbers(self, value, n: int, pointer: str, lo=None, hi=None) -> tuple:
@@ -372,10 +372,6 @@ def _show(value) -> str:
     except (TypeError, ValueError):
         text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _g(x, default) -> str:
-    return default if x is None else f"{x:g}"
 
 
 # ------------------------------------------------------------------------------- reading

@@ -35,11 +35,25 @@ def number(value, key: str, *, lo=None, hi=None, lo_open=False, hi_open=False, i
         hi is not None and (v > hi or (hi_open and v == hi))
     )
     if bad:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        rng = f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
-        raise PhotometriaError(f"{key} = {value!r} is out of range", f"a number in {rng}", key=key)
+        raise PhotometriaError(f"{key} = {value!r} is out of range", range_text(lo, hi, lo_open, hi_open, integer),
+                               key=key)
     return int(v) if integer else v
+
+
+def range_text(lo, hi, lo_open, hi_open, integer) -> str:
+    """'an integer in 1..16384', 'a number in [0, 1]', 'a number > 0' (the expected part of a range error)."""
+    if integer:
+        # Integers are shown whole: "1..1048576", not "[1, 1.04858e+06]".
+        lo_i = None if lo is None else int(lo) + (1 if lo_open else 0)
+        hi_i = None if hi is None else int(hi) - (1 if hi_open else 0)
+        if lo_i is not None and hi_i is not None:
+            return f"an integer in {lo_i}..{hi_i}"
+        return f"an integer >= {lo_i}" if lo_i is not None else f"an integer <= {hi_i}"
+    if lo is not None and hi is not None:
+        return f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+    if lo is not None:
+        return f"a number {'>' if lo_open else '>='} {lo:g}"
+    return f"a number {'<' if hi_open else '<='} {hi:g}"
 
 
 def integer(value, key: str, *, lo=None, hi=None) -> int:
