@@ -19,7 +19,7 @@ import numpy as np
 
 from .aovs import check_aovs
 from .compile import BuildCache, compile_scene
-from .errors import PhotometriaError
+from .errors import PhotometriaError, warn
 from .image import Image
 from .scene import Scene
 from .scene.paths import apply_values
@@ -144,10 +144,16 @@ class Renderer:
             settings = self._scene.render
             names = check_aovs(aovs, settings.renderer)
             scene = self._scene
-            rgb, out = self._frame(settings, names, progress, checkpoint)
-            return self._image(rgb, out, settings, names, self._lazy(scene, settings, names))
+            stats = {}
+            rgb, out = self._frame(settings, names, progress, checkpoint, stats)
+            image = self._image(rgb, out, settings, names, self._lazy(scene, settings, names))
+            if settings.renderer == "path":
+                image.spp, image.interrupted = stats.get("spp", settings.spp), bool(stats.get("interrupted"))
+                if image.interrupted:
+                    warn(f"render interrupted: the image holds {image.spp} of {settings.spp} samples per pixel")
+            return image
 
-    def _frame(self, settings, names, progress=None, checkpoint=None):
+    def _frame(self, settings, names, progress=None, checkpoint=None, stats=None):
         settings, threads, cs, ray_scene = self._prepare(settings)
         if settings.renderer == "raster":
             from .raster.renderer import render_raster
@@ -158,7 +164,7 @@ class Renderer:
             seconds, callback = checkpoint
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
                 self._image(rgb_, aovs_, settings, tuple(aovs_), None), spp_))
-        return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped)
+        return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
 
     def _lazy(self, scene, settings, have):
         """What ``Image.aovs`` computes on first access: the other AOVs of this very frame."""
