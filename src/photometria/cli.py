@@ -101,6 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--spp", type=_int("--spp 64"), help="path tracer samples per pixel")
     r.add_argument("--max-depth", type=_int("--max-depth 8"), dest="max_depth")
     r.add_argument("--seed", type=_int("--seed 0"))
+    r.add_argument("--sample-offset", type=_int("--sample-offset 64"), dest="sample_offset",
+                   help="path tracer: render samples K .. K+spp-1 (a pass to merge)")
     r.add_argument("--samples", type=_int("--samples 4"), help="raster samples per pixel")
     r.add_argument("--no-shadows", action="store_true", dest="no_shadows")
     r.add_argument("--exposure", type=_float("--exposure -1.5"), help="EV, PNG only")
@@ -117,6 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+    from .passes import add_parser as add_merge_parser
+    add_merge_parser(sub)
     return p
 
 
@@ -146,7 +150,7 @@ def _float(example):
 
 
 _OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",
-                  "max_depth", "seed", "samples", "exposure", "tonemap", "threads")
+                  "max_depth", "seed", "sample_offset", "samples", "exposure", "tonemap", "threads")
 
 
 def _overrides(args) -> dict:
@@ -288,6 +292,9 @@ def main(argv=None) -> int:
                                        "see photometria --help")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "merge":
+                from .passes import cmd_merge
+                return cmd_merge(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(error_line(e), file=sys.stderr)
