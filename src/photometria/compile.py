@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .color import luminance
 from .errors import PhotometriaError, warn
 from .geometry.build import build_object
 from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
@@ -123,10 +124,6 @@ DISK_SEGMENTS = 96
 MANY_EMITTING_TRIANGLES = 256  # the disk's triangles for visibility: a 96-gon with the disk's area
 
 
-def _luminance(rgb) -> float:
-    return float(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2])
-
-
 def _newell_normal(P: np.ndarray) -> np.ndarray:
     """Twice the vector area of a polygon (Newell's method): its normal by vertex order."""
     return np.cross(P, np.roll(P, -1, axis=0)).sum(axis=0)
@@ -193,7 +190,7 @@ class AreaLightBuilder:
         row[R.A_E1:R.A_E1 + 3] = e1
         row[R.A_E2:R.A_E2 + 3] = e2
         row[R.A_AREA] = area
-        row[R.A_POWER] = math.pi * area * _luminance(radiance) * (2.0 if two_sided else 1.0)
+        row[R.A_POWER] = math.pi * area * luminance(radiance) * (2.0 if two_sided else 1.0)
         if polygon is not None:
             row[R.A_VERT_START] = self.n_vertices
             row[R.A_VERT_COUNT] = len(polygon)

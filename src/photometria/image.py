@@ -13,86 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
+from .color import TONEMAPS, as_floats, quantize, srgb_decode, srgb_encode, to_srgb8, tonemap
 from .errors import PhotometriaError, did_you_mean, one_of
 from .io.images import WRITERS, atomic_write_all, check_writable
 
 __all__ = ["Image", "srgb_encode", "srgb_decode", "tonemap", "to_srgb8", "aov_to_uint8",
            "aov_path", "TONEMAPS", "FORMATS"]
 
-from .scene.settings import TONEMAPS  # one list of tone maps, the [render] table's
 FORMATS = (".png", ".exr", ".pfm")
-
-# IEC 61966-2-1 constants: the linear segment ends at 0.0031308 linear = 0.04045 encoded.
-_LIN_END = 0.0031308
-_ENC_END = 0.04045
-
-
-def _floats(x) -> np.ndarray:
-    # float32 stays float32 (a 16384² image in float64 is 6 GiB); anything else computes in float64.
-    a = np.asarray(x)
-    return a if a.dtype == np.float32 else a.astype(np.float64)
-
-
-def srgb_encode(linear):
-    """sRGB transfer function (IEC 61966-2-1): linear value in [0, 1] → encoded value in [0, 1].
-
-    ``12.92·x`` for x < 0.0031308, else ``1.055·x^(1/2.4) − 0.055``. Elementwise; values outside
-    [0, 1] follow the same formulas (negatives on the linear segment).
-    """
-    x = _floats(linear)
-    # The power is taken of max(x, 0.0031308) so that np.where's unused branch never sees x < 0.
-    curve = 1.055 * np.power(np.maximum(x, _LIN_END), 1.0 / 2.4) - 0.055
-    return np.where(x < _LIN_END, 12.92 * x, curve).astype(x.dtype, copy=False)
-
-
-def srgb_decode(encoded):
-    """Inverse of :func:`srgb_encode`: ``x/12.92`` for x ≤ 0.04045, else ``((x+0.055)/1.055)^2.4``."""
-    x = _floats(encoded)
-    curve = np.power((np.maximum(x, _ENC_END) + 0.055) / 1.055, 2.4)
-    return np.where(x <= _ENC_END, x / 12.92, curve).astype(x.dtype, copy=False)
-
-
-def tonemap(rgb, method: str = "clamp", exposure: float = 0.0):
-    """Map radiance (nits) to display values in [0, 1], elementwise (per channel).
-
-    The input is first multiplied by ``2**exposure`` (exposure in EV, so +1 doubles) and negatives
-    are set to 0. Then:
-
-    - ``"clamp"``: clip to [0, 1] (1 nit = display white).
-    - ``"reinhard"``: ``x / (1 + x)`` (Reinhard et al. 2002, the simple global operator; +inf → 1).
-    - ``"aces"``: Krzysztof Narkowicz's fit of the ACES RRT+ODT curve, "ACES Filmic Tone Mapping
-      Curve" (blog post, 6 January 2016): ``x(2.51x + 0.03) / (x(2.43x + 0.59) + 0.14)`` clipped
-      to [0, 1]. The fit is pre-exposed as published (1 maps to about 0.8); it is a luminance-only
-      approximation applied per channel, so it over-saturates bright colours as the original does.
-    """
-    method = one_of(method, TONEMAPS, "tone map", key="tonemap")
-    x = _floats(rgb)
-    x = np.maximum(x * (2.0 ** float(exposure)), 0.0)
-    if method == "clamp":
-        return np.clip(x, 0.0, 1.0)
-    if method == "reinhard":
-        with np.errstate(invalid="ignore"):  # inf/inf, replaced just below
-            y = x / (1.0 + x)
-        return np.where(np.isposinf(x), 1.0, y).astype(x.dtype, copy=False)
-    # The ACES fit reaches 1 at x ≈ 7.24 and stays clipped above, so capping the input at 1e3
-    # changes nothing but keeps x² from overflowing float32 (to inf/inf = NaN).
-    x = np.minimum(x, 1e3)
-    y = (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)
-    return np.clip(y, 0.0, 1.0)
-
-
-def _quantize(v) -> np.ndarray:
-    # round half up: round(255·v) as the usual definition of 8-bit encoding reads
-    return np.floor(np.clip(v, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
-
-
-def to_srgb8(rgb, method: str = "clamp", exposure: float = 0.0) -> np.ndarray:
-    """Radiance → 8-bit sRGB: ``round(255 · srgb_encode(tonemap(rgb, method, exposure)))``, uint8."""
-    return _quantize(srgb_encode(tonemap(rgb, method, exposure)))
 
 
 def _depth_to_grey(depth) -> np.ndarray:
-    d = _floats(depth)
+    d = as_floats(depth)
     finite = np.isfinite(d)
     out = np.zeros(d.shape, dtype=np.float64)
     if finite.any():
@@ -101,7 +33,7 @@ def _depth_to_grey(depth) -> np.ndarray:
             out[finite] = (far - d[finite]) / (far - near)
         else:
             out[finite] = 1.0
-    return _quantize(out)
+    return quantize(out)
 
 
 def aov_to_uint8(name: str, array, method: str = "clamp", exposure: float = 0.0) -> np.ndarray:
@@ -121,9 +53,9 @@ def aov_to_uint8(name: str, array, method: str = "clamp", exposure: float = 0.0)
         a = np.asarray(array)
         return _depth_to_grey(a[..., 0] if a.ndim == 3 else a)
     if name == "normal":
-        return _quantize(0.5 * _floats(array) + 0.5)
+        return quantize(0.5 * as_floats(array) + 0.5)
     if name == "albedo":
-        return _quantize(srgb_encode(np.clip(_floats(array), 0.0, 1.0)))
+        return quantize(srgb_encode(np.clip(as_floats(array), 0.0, 1.0)))
     return to_srgb8(array, method, exposure)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Optional
 
+from ..color import TONEMAPS
 from ..errors import PhotometriaError
 from ._checks import boolean, choice, color, integer, number
 from .material import MODELS
@@ -12,7 +13,6 @@ from .objects import NORMALS, SHADINGS
 
 RENDERERS = ("raster", "path")
 REFLECTIONS = ("classic", "normalized")
-TONEMAPS = ("clamp", "reinhard", "aces")
 MAX_SIZE = 16384
 
 

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from ..color import srgb_decode
 from ..errors import PhotometriaError
 
 WRAP_REPEAT = 10497
@@ -94,7 +95,6 @@ def decode_image(data: bytes, source, **tex_kw) -> Texture:
     file in errors (PhotometriaError: an unreadable image)."""
     from PIL import Image as PILImage
 
-    from ..image import srgb_decode
 
     try:
         with PILImage.open(io.BytesIO(data)) as im:
