@@ -14,6 +14,7 @@ import numpy as np
 from .color import luminance
 from .errors import PhotometriaError, warn
 from .geometry.build import build_object
+from .geometry.polygon import newell_normal
 from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
 from .scene.material import Material
 from .shading import records as R
@@ -124,39 +125,6 @@ DISK_SEGMENTS = 96
 MANY_EMITTING_TRIANGLES = 256  # the disk's triangles for visibility: a 96-gon with the disk's area
 
 
-def _newell_normal(P: np.ndarray) -> np.ndarray:
-    """Twice the vector area of a polygon (Newell's method): its normal by vertex order."""
-    return np.cross(P, np.roll(P, -1, axis=0)).sum(axis=0)
-
-
-def _ear_clip(P2: np.ndarray) -> list:
-    """Triangles (index triples) of a simple counter-clockwise polygon given in 2-D."""
-    idx = list(range(len(P2)))
-    tris = []
-
-    def cross2(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-    guard = 0
-    while len(idx) > 3 and guard < 10000:
-        guard += 1
-        for k in range(len(idx)):
-            a, b, c = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
-            if cross2(P2[a], P2[b], P2[c]) <= 0:
-                continue
-            if any(cross2(P2[a], P2[b], P2[q]) >= 0 and cross2(P2[b], P2[c], P2[q]) >= 0
-                   and cross2(P2[c], P2[a], P2[q]) >= 0 for q in idx if q not in (a, b, c)):
-                continue
-            tris.append((a, b, c))
-            idx.pop(k)
-            break
-        else:
-            raise PhotometriaError("the polygon is not simple (its edges cross)",
-                                   "vertices of a simple planar polygon", key="vertices")
-    tris.append(tuple(idx))
-    return tris
-
-
 class _AreaMesh:
     """A [[lights]] area light's triangles as a black surface (it emits and blocks, reflects nothing)."""
 
@@ -216,9 +184,6 @@ class AreaLightBuilder:
             e1 = _unit(np.cross(helper, n))
             e2 = np.cross(n, e1)
             c = np.asarray(light.center, dtype=np.float64)
-            if not math.pi * light.radius ** 2 > 0.0:
-                raise PhotometriaError(f"radius = {light.radius!r} is too small to have an area", "a radius > 1e-150",
-                                       key="radius")
             k = self._record(R.AREA_DISK, radiance, light.two_sided, n, c, math.pi * light.radius ** 2,
                              radius=light.radius, e1=e1, e2=e2)
             # Visibility geometry: a regular polygon with the disk's area, fanned from the centre.
@@ -229,28 +194,9 @@ class AreaLightBuilder:
             pos = np.vstack([c[None, :], ring])
             faces = np.array([[0, 1 + j, 1 + (j + 1) % DISK_SEGMENTS] for j in range(DISK_SEGMENTS)])
             return _AreaMesh(pos, faces, n, k)
-        if light.shape == "rectangle":
-            c, u, v = (np.asarray(a, dtype=np.float64) for a in (light.center, light.u, light.v))
-            P = np.array([c - u / 2 - v / 2, c + u / 2 - v / 2, c + u / 2 + v / 2, c - u / 2 + v / 2])
-        else:
-            P = np.asarray(light.vertices, dtype=np.float64)
-        vec_area = _newell_normal(P)
-        twice_area = float(np.linalg.norm(vec_area))
-        size = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
-        if twice_area <= 1e-12 * max(size, 1e-300) ** 2:
-            raise PhotometriaError("the polygon has no area", "vertices spanning a plane", key="vertices")
-        n = vec_area / twice_area
+        P, n, faces = light.polygon()
+        twice_area = float(np.linalg.norm(newell_normal(P)))
         c = P.mean(axis=0)
-        off_plane = float(np.abs((P - c) @ n).max())
-        if off_plane > 1e-6 * size:
-            raise PhotometriaError(f"the polygon is not planar (a vertex is {off_plane:.3g} m off its plane)",
-                                   "planar vertices", key="vertices")
-        # Triangulate in the polygon's own plane (counter-clockwise about n).
-        helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        a1 = _unit(np.cross(helper, n))
-        a2 = np.cross(n, a1)
-        P2 = np.stack([(P - c) @ a1, (P - c) @ a2], axis=1)
-        faces = np.array(_ear_clip(P2), dtype=np.int64)
         tris = P[faces]
         k = self._record(R.AREA_POLYGON, radiance, light.two_sided, n, c, 0.5 * twice_area, polygon=P, tris=tris)
         return _AreaMesh(P, faces, n, k)

@@ -6,8 +6,11 @@ in nits (cd/m²). ``color`` is a linear RGB factor multiplying the intensity.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional, Union
+
+import numpy as np
 
 from ..errors import PhotometriaError
 from ._checks import boolean, choice, color, cross, dot, number, vec3
@@ -165,6 +168,24 @@ class AreaLight:
         elif self.vertices is not None:
             raise PhotometriaError(f"vertices is only for shape = \"polygon\", not \"{self.shape}\"",
                                    "no vertices key", key="vertices")
+        if self.shape == "disk":
+            if not math.pi * self.radius ** 2 > 0.0:
+                raise PhotometriaError(f"radius = {self.radius!r} is too small to have an area", "a radius > 1e-150",
+                                       key="radius")
+            s(self, "_polygon", None)
+        else:
+            # Checked (planar, simple, with an area) and triangulated once, when the light is made.
+            from ..geometry.polygon import planar_polygon
+            if self.shape == "rectangle":
+                c, u, v = (np.asarray(a, dtype=np.float64) for a in (self.center, self.u, self.v))
+                corners = np.array([c - u / 2 - v / 2, c + u / 2 - v / 2, c + u / 2 + v / 2, c - u / 2 + v / 2])
+            else:
+                corners = np.asarray(self.vertices, dtype=np.float64)
+            s(self, "_polygon", planar_polygon(corners))
+
+    def polygon(self):
+        """A rectangle's or polygon's ``(vertices (k, 3), unit normal, triangles (k−2, 3))``."""
+        return self._polygon
 
     @property
     def radiance(self):
