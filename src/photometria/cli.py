@@ -174,6 +174,15 @@ def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
     return PhotometriaError(message, expected, key=flag)
 
 
+def _set_error(e: PhotometriaError, text) -> PhotometriaError:
+    """An error of a ``--set`` value, named by the flag and its path: "--set lights.9.intensity: ..."."""
+    if e.key and e.message.startswith(e.key):  # "lights.0.intensity = -1 is out of range"
+        e.message = f"--set {e.message}"
+    e.key = f"--set {e.key}" if e.key else "--set"
+    e.file = None  # a value set by name is not in the scene file
+    return e
+
+
 def _check_flags(overrides: dict) -> None:
     """Check the flags on their own, before any file, so that a bad value names its flag."""
     from .scene import RenderSettings
@@ -210,7 +219,13 @@ def cmd_render(args) -> int:
 
     overrides = _overrides(args)
     _check_flags(overrides)
-    values = dict(parse_assignment(text) for text in args.values)
+    values = {}
+    for text in args.values:
+        try:
+            path, value = parse_assignment(text)
+        except PhotometriaError as e:
+            raise _set_error(e, text) from None
+        values[path] = value
     # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
     out = _output_path(args)
     aovs = list(check_aovs(args.aov, key="--aov"))
@@ -220,7 +235,10 @@ def cmd_render(args) -> int:
 
     scene = load_any(args.scene, ground=args.ground, width=args.width, height=args.height)
     if values:
-        scene = scene.with_values(values)
+        try:
+            scene = scene.with_values(values)
+        except PhotometriaError as e:
+            raise _set_error(e, None) from None
     scene = scene.with_render(**overrides)
     progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
                         enabled=not args.quiet)

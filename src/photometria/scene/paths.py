@@ -76,14 +76,14 @@ def parse_assignment(text: str):
 def split_path(path: str) -> list:
     parts = str(path).split(".")
     if not all(parts):
-        raise PhotometriaError(f"{path!r} is not a parameter path", "e.g. materials.jade.p or lights.0.intensity")
+        raise PhotometriaError("not a parameter path", "e.g. materials.jade.p or lights.0.intensity", key=str(path))
     return parts
 
 
 def _unknown(what: str, word, choices, path: str, expected: str | None = None) -> PhotometriaError:
     hint = did_you_mean(word, choices)
     listed = ", ".join(str(c) for c in choices)
-    return PhotometriaError(f"unknown {what} {word!r} in {path!r}" + (f", {hint}" if hint else ""),
+    return PhotometriaError(f"unknown {what} {word!r}" + (f", {hint}" if hint else ""),
                             expected or (f"one of {listed}" if listed else "nothing here to set"), key=path)
 
 
@@ -91,10 +91,10 @@ def _index(word: str, n: int, what: str, path: str) -> int:
     try:
         i = int(word)
     except ValueError:
-        raise PhotometriaError(f"{path!r}: {word!r} is not a {what} number",
+        raise PhotometriaError(f"{word!r} is not a {what} number",
                                f"0..{n - 1}" if n else f"the scene has no {what}s", key=path) from None
     if not 0 <= i < n:
-        raise PhotometriaError(f"{path!r}: there is no {what} {i}",
+        raise PhotometriaError(f"there is no {what} {i}",
                                f"0..{n - 1}" if n else f"the scene has no {what}s", key=path)
     return i
 
@@ -131,7 +131,7 @@ def _set_light(light, key: str, value, path: str):
         if cls is type(light):
             return light
         if AreaLight in (cls, type(light)):
-            raise PhotometriaError(f"{path}: a {kind} light cannot become an {value} light",
+            raise PhotometriaError(f"a {kind} light cannot become an {value} light",
                                    "a punctual type (point, spot, directional)", key=path)
         keep = {f: getattr(light, f) for f in _fields(cls) if hasattr(light, f)}
         try:
@@ -152,7 +152,7 @@ def _set_object(obj: Object, key: str, rest: list, value, path: str) -> Object:
         return _replace(obj, "params", {**obj.params, key: value}, path)
     if key == "material" and rest:
         if not isinstance(obj.material, Material):
-            raise PhotometriaError(f"{path}: object's material is not an inline table",
+            raise PhotometriaError("the object's material is not an inline table",
                                    "materials.NAME.KEY for a named material", key=path)
         if len(rest) != 1:
             raise _unknown("material key", ".".join(rest), MATERIAL_KEYS, path)
@@ -183,14 +183,14 @@ def _apply_one(scene, path: str, value):
         return dataclasses.replace(scene, ambient=_replace(ambient, key, value, path))
     if table == "lights":
         if len(rest) != 2:
-            raise PhotometriaError(f"{path!r} is not a light parameter", "lights.N.KEY, e.g. lights.0.intensity", key=path)
+            raise PhotometriaError("not a light parameter", "lights.N.KEY, e.g. lights.0.intensity", key=path)
         i = _index(rest[0], len(scene.lights), "light", path)
         lights = list(scene.lights)
         lights[i] = _set_light(lights[i], rest[1], value, path)
         return dataclasses.replace(scene, lights=tuple(lights))
     if table == "materials":
         if len(rest) != 2:
-            raise PhotometriaError(f"{path!r} is not a material parameter", "materials.NAME.KEY, e.g. materials.jade.p", key=path)
+            raise PhotometriaError("not a material parameter", "materials.NAME.KEY, e.g. materials.jade.p", key=path)
         name, key = rest
         if name not in scene.materials:
             raise _unknown("material", name, tuple(scene.materials), path,
@@ -200,7 +200,7 @@ def _apply_one(scene, path: str, value):
         return dataclasses.replace(scene, materials=materials)
     # objects
     if len(rest) < 2:
-        raise PhotometriaError(f"{path!r} is not an object parameter", "objects.N.KEY, e.g. objects.0.translate", key=path)
+        raise PhotometriaError("not an object parameter", "objects.N.KEY, e.g. objects.0.translate", key=path)
     i = _index(rest[0], len(scene.objects), "object", path)
     objects = list(scene.objects)
     objects[i] = _set_object(objects[i], rest[1], rest[2:], value, path)
