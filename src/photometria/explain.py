@@ -16,7 +16,7 @@ import numpy as np
 from .errors import PhotometriaError
 from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
-from .raster.resolve import AOV_CHANNELS, N_CHANNELS, resolve
+from .raster.resolve import AOV_CHANNELS, resolve
 from .raster.samples import pixel_sample_offsets
 from .raster.shade import assign_points, fill_points, gouraud_side, point_textures
 from .raster.shadows import light_visibility
@@ -97,15 +97,17 @@ class _Pixel:
     def resolve(self, cs, terms):
         """(rgb, channels) of the pixel for the given per-point terms."""
         rgb = np.zeros((1, 1, 3), dtype=np.float32)
-        chans = np.zeros((1, 1, N_CHANNELS), dtype=np.float32)
+        chans = tuple(np.zeros((1, 1, 3), dtype=np.float32) for _ in AOV_CHANNELS)
         depth = np.zeros((1, 1), dtype=np.float32)
+        want = np.ones(len(AOV_CHANNELS) + 1, dtype=np.bool_)
         area = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
         albedo = np.ascontiguousarray(cs.materials[self.pmat, M_KD:M_KD + 3] * self.ptex)
         resolve(self.g_tri, self.g_b1, self.g_b2, self.sample_point, self.tri_point, self.vert_point, terms,
                 self.NS, self.X, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, albedo,
                 cs.tri_light, area, cs.n_area_lights > 0, cs.camera.eye, cs.camera.forward, cs.camera.orthographic,
-                np.asarray(cs.settings.background, dtype=np.float64), rgb, chans, depth, True)
-        return rgb[0, 0].astype(np.float64), chans[0, 0].astype(np.float64), float(depth[0, 0])
+                np.asarray(cs.settings.background, dtype=np.float64), rgb, chans, depth, want)
+        flat = np.concatenate([c[0, 0] for c in chans]).astype(np.float64)
+        return rgb[0, 0].astype(np.float64), flat, float(depth[0, 0])
 
 
 def _area_terms(cs, ray_scene, px, normalized, threads, only, shadows):
@@ -120,8 +122,14 @@ def _area_terms(cs, ray_scene, px, normalized, threads, only, shadows):
     return terms
 
 
-def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
+def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> dict:
+    """pick's dict for pixel (x, y) of the compiled scene; ``scene`` (the Scene it was compiled
+    from) numbers the lights as the scene does (``lights.N``)."""
     st = cs.settings
+    from .scene import AreaLight
+    scene_lights = list(scene.lights) if scene is not None else []
+    punctual_index = [i for i, l in enumerate(scene_lights) if not isinstance(l, AreaLight)]
+    area_index = [i for i, l in enumerate(scene_lights) if isinstance(l, AreaLight)]
     if not (0 <= x < st.width and 0 <= y < st.height):
         raise PhotometriaError(f"pixel ({x}, {y}) is outside the {st.width}×{st.height} image",
                                f"0 ≤ x < {st.width}, 0 ≤ y < {st.height}", key="pick")
@@ -174,7 +182,8 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
         _, ch, _ = px.resolve(cs, ti)
         lx, ly, lz, dist, e0, e1, e2 = light_arrival(rec, where[0], where[1], where[2])
         visible = float(np.mean(vis[:, i])) if k else 1.0
-        entries.append(_entry(_LIGHT_TYPES.get(int(rec[L_TYPE]), "point"), i, n, v, (lx, ly, lz),
+        entries.append(_entry(_LIGHT_TYPES.get(int(rec[L_TYPE]), "point"),
+                              punctual_index[i] if i < len(punctual_index) else i, n, v, (lx, ly, lz),
                               np.array([e0, e1, e2]) * visible, visible, ch))
     for a in range(cs.n_area_lights):
         ta = _area_terms(cs, ray_scene, px, normalized, threads, a, st.shadows)
@@ -185,7 +194,10 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int) -> dict:
         lum_free = ch_free[_CH["illuminance"]:_CH["illuminance"] + 3].sum()
         visible = float(lum / lum_free) if lum_free > 0 else (1.0 if lum == 0 else 0.0)
         l = _unit(cs.area_lights[a, A_CENTER:A_CENTER + 3] - where)
-        e = _entry("area", L + a, n, v, l, ch[_CH["illuminance"]:_CH["illuminance"] + 3], visible, ch)
+        # [[lights]] area lights are the first records, then emitting objects (index None).
+        index = area_index[a] if a < len(area_index) else None
+        e = _entry("area" if index is not None else "emitter", index, n, v, l,
+                   ch[_CH["illuminance"]:_CH["illuminance"] + 3], visible, ch)
         entries.append(e)
 
     material = cs.material_list[int(px.pmat[0])]

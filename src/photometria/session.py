@@ -19,7 +19,7 @@ import numpy as np
 
 from .aovs import check_aovs
 from .compile import BuildCache, compile_scene
-from .errors import PhotometriaError
+from .errors import PhotometriaError, warn
 from .image import Image
 from .scene import Scene
 from .scene.paths import apply_values
@@ -59,7 +59,6 @@ class Renderer:
         self._rays = None              # (positions, faces, RayScene)
         self._raster_state = types.SimpleNamespace()
         self._accumulator = None       # the path tracer's passes of the current scene
-        self._attributes = None        # the EXR header attributes of the last path-traced frame
         self._lock = threading.RLock()  # one frame at a time (a viewer renders from a worker thread)
 
     # ----------------------------------------------------------------------------------------
@@ -146,11 +145,17 @@ class Renderer:
             settings = self._scene.render
             names = check_aovs(aovs, settings.renderer)
             scene = self._scene
-            self._attributes = None
-            rgb, out = self._frame(settings, names, progress, checkpoint)
-            return self._image(rgb, out, settings, names, self._lazy(scene, settings, names), self._attributes)
+            stats = {}
+            rgb, out = self._frame(settings, names, progress, checkpoint, stats)
+            image = self._image(rgb, out, settings, names, self._lazy(scene, settings, names),
+                                stats.get("attributes"))
+            if settings.renderer == "path":
+                image.spp, image.interrupted = stats.get("spp", settings.spp), bool(stats.get("interrupted"))
+                if image.interrupted:
+                    warn(f"render interrupted: the image holds {image.spp} of {settings.spp} samples per pixel")
+            return image
 
-    def _frame(self, settings, names, progress=None, checkpoint=None):
+    def _frame(self, settings, names, progress=None, checkpoint=None, stats=None):
         settings, threads, cs, ray_scene = self._prepare(settings)
         if settings.renderer == "raster":
             from .raster.renderer import render_raster
@@ -164,10 +169,8 @@ class Renderer:
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
                 self._image(rgb_, aovs_, settings, tuple(aovs_), None,
                             pass_attributes(cs, spp_, settings.sample_offset, scene_id)), spp_))
-        stats = {}
-        rgb, out = render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
-        self._attributes = stats["attributes"]   # the EXR header of this pass (docs/passes.md)
-        return rgb, out
+        # stats["attributes"]: the EXR header of this pass (docs/passes.md)
+        return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
 
     def _lazy(self, scene, settings, have):
         """What ``Image.aovs`` computes on first access: the other AOVs of this very frame."""
@@ -212,4 +215,4 @@ class Renderer:
         with self._lock:
             settings = dataclasses.replace(self._scene.render, samples=1, renderer="raster")
             settings, threads, cs, ray_scene = self._prepare(settings)
-            return explain_pixel(cs, ray_scene, threads, int(x), int(y))
+            return explain_pixel(cs, ray_scene, threads, int(x), int(y), scene=self._scene)
