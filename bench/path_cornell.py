@@ -7,16 +7,22 @@ Two scenes:
   scene Mitsuba describes (bench/peer_mitsuba.py --scene), so that both renderers draw the same
   thing and can be compared at equal noise.
 
-For each spp (64 and 256 by default) the image is rendered ``--repeat`` times and timed (median
-wall clock, after a warm-up render that compiles the numba kernels); its RMSE (linear radiance,
-over all pixels and channels) is taken against a long reference render (``--ref-spp``, 4096 by
-default, another seed) cached under bench/ (``path_cornell_ref_*.npy``). Efficiency is
-1/(RMSE²·seconds): the higher, the less time to a given noise.
+For each spp (64 and 256 by default) the image is rendered in ``--repeat`` rounds (after a
+warm-up render that compiles the numba kernels); its RMSE (linear radiance, over all pixels and
+channels) is taken against a long reference render (``--ref-spp``, 4096 by default, another
+seed) cached under bench/ (``path_cornell_ref_*.npy``). Efficiency is 1/(RMSE²·seconds): the
+higher, the less time to a given noise. Each round renders photometria at ``--threads``, then
+at 1 thread (the scaling; also its CPU time, which stays flat when the threads add no work), then
+each Mitsuba variant, back to back, with the round number as seed.
 
 Mitsuba, when ``--mitsuba-python`` names a Python that has it (bench/peer_mitsuba.py says how to
-set one up), renders the ``mitsuba`` scene in the same run, back to back, llvm_ad_rgb and
-scalar_rgb, and its images are measured against the same reference. Without it the script prints
-the figures of shared/PEERS.md, labelled as such.
+set one up), runs as a warm server (peer_mitsuba.py --serve) that renders the ``mitsuba`` scene
+when asked, so its renders interleave with photometria's on a machine whose load drifts; its
+images are measured against the same reference. The summary prints, per spp, photometria's
+samples per second at equal noise as a ratio to Mitsuba's (the median of the per-round ratios
+of 1/(RMSE²·s)), the plain samples-per-second ratio, both RMSEs at equal spp, and the mean of
+each image against the reference's (bias). Without Mitsuba the script prints the figures of
+shared/PEERS.md, labelled as such.
 
     python bench/path_cornell.py                                   # both scenes, photometria only
     python bench/path_cornell.py --mitsuba-python "$MITSUBA_ENV"/bin/python
@@ -198,7 +204,8 @@ def bench(name, scene, ref, args, render, np):
     variants = args.mitsuba_variants if (name == "mitsuba" and args.mitsuba_python) else []
     for spp in args.spp:
         servers = [MitsubaServer(args, v, spp) for v in variants]
-        p_sec, p_err, p_cpu, s1_sec, s1_cpu = [], [], [], [], []
+        p_sec, p_err, p_cpu, s1_sec, s1_cpu, p_mean = [], [], [], [], [], []
+        m_mean = {v: [] for v in variants}
         m_sec = {v: [] for v in variants}
         m_err = {v: [] for v in variants}
         ratios = {v: [] for v in variants}
@@ -210,6 +217,7 @@ def bench(name, scene, ref, args, render, np):
                 p_sec.append(sec)
                 p_cpu.append(cpu)
                 p_err.append(rmse(rgb, ref, np))
+                p_mean.append(float(np.mean(rgb, dtype=np.float64)))
                 if args.threads > 1 and not args.no_scaling:
                     _rgb1, sec1, cpu1, _ = pm_.render(spp, r, 1)
                     s1_sec.append(sec1)
@@ -219,6 +227,7 @@ def bench(name, scene, ref, args, render, np):
                     e = rmse(img, ref, np)
                     m_sec[srv.variant].append(msec)
                     m_err[srv.variant].append(e)
+                    m_mean[srv.variant].append(float(np.mean(img, dtype=np.float64)))
                     ratios[srv.variant].append((e * e * msec) / (p_err[-1] ** 2 * sec))
                     sps_ratios[srv.variant].append(msec / sec)
         finally:
@@ -232,6 +241,10 @@ def bench(name, scene, ref, args, render, np):
                            f"{median([a / b for a, b in zip(s1_sec, p_sec)]):.2f}×, CPU time "
                            f"{median(p_cpu) / median(s1_cpu):.2f}× the 1-thread render's "
                            f"(1.00 = no parallel overhead)")
+        ref_mean = float(np.mean(ref, dtype=np.float64))
+        means = f"photometria {median(p_mean) / ref_mean - 1:+.2%}" + "".join(
+            f", mitsuba {v} {median(m_mean[v]) / ref_mean - 1:+.2%}" for v in variants)
+        summary.append(f"[{name} {spp} spp] image mean against the reference's ({ref_mean:.5f}): {means}")
         for v in variants:
             rows.append(row(f"mitsuba {v}", name, spp, m_sec[v], m_err[v], ref, npix, np))
             summary.append(f"[{name} {spp} spp] photometria / mitsuba {v}: {median(ratios[v]):.2f}× the samples per "

@@ -21,26 +21,34 @@ class RayScene:
     """The triangles (positions in m, faces as indices) as an Embree scene."""
 
     def __init__(self, positions: np.ndarray, faces: np.ndarray):
-        rtcore_scene, TriangleMesh = _embree()
         self.n_triangles = int(faces.shape[0])
-        self._scene = None
-        self._embree = None
-        self._embree_lock = threading.Lock()
-        if self.n_triangles:
-            self._scene = rtcore_scene.EmbreeScene()
-            # Keep the arrays alive as long as the scene: Embree reads them in place.
-            self._vertices = np.ascontiguousarray(positions, dtype=np.float32)
-            self._faces = np.ascontiguousarray(faces, dtype=np.int32)
-            TriangleMesh(self._scene, self._vertices, self._faces)
+        self._batched = None     # embreex's scene, for the batched queries below (built on first use)
+        self._embree = None      # embree.EmbreeScene, for numba kernels (built on first use)
+        self._lock = threading.Lock()
+        # Keep the arrays alive as long as the scenes: Embree reads them in place.
+        self._vertices = np.ascontiguousarray(positions, dtype=np.float32)
+        self._faces = np.ascontiguousarray(faces, dtype=np.int32)
+
+    @property
+    def _scene(self):
+        """embreex's scene of the triangles (None without triangles); each BVH is built only when
+        a query needs it, so a path-traced render builds one, not two."""
+        if self.n_triangles and self._batched is None:
+            with self._lock:
+                if self._batched is None:
+                    rtcore_scene, TriangleMesh = _embree()
+                    scene = rtcore_scene.EmbreeScene()
+                    TriangleMesh(scene, self._vertices, self._faces)
+                    self._batched = scene
+        return self._batched
 
     def embree(self):
         """The same triangles as an ``embree.EmbreeScene`` (built on first use), whose handle
         numba kernels pass to ``rtcIntersect1``/``rtcOccluded1`` (the path tracer)."""
-        with self._embree_lock:
+        with self._lock:
             if self._embree is None:
                 from .embree import EmbreeScene
-                self._embree = EmbreeScene(self._vertices if self.n_triangles else np.zeros((0, 3)),
-                                           self._faces if self.n_triangles else np.zeros((0, 3), dtype=np.int32))
+                self._embree = EmbreeScene(self._vertices, self._faces)
             return self._embree
 
     def _run(self, origins, directions, tfar, query, threads, output=None):
