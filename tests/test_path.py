@@ -390,3 +390,43 @@ def test_progress_checkpoint_and_interrupt():
     # It is exactly the image of that many samples.
     full = render(scene, spp=stats["spp"])
     assert np.array_equal(full.rgb, rgb)
+
+
+def test_embree_called_from_kernels_agrees_with_embreex():
+    """The kernels' own Embree scene (rtcIntersect1/rtcOccluded1 through numba) finds the same
+    triangles and occlusions as embreex's batched queries, on random rays through a sphere."""
+    from numba import njit
+    from photometria.trace.embree import closest_hit, occluded, ray_buffer
+
+    @njit
+    def shoot(h, org, dirs, tfar, prim, blocked):
+        buf, ib, b, addr = ray_buffer()
+        for r in range(org.shape[0]):
+            prim[r] = closest_hit(h, buf, ib, b, addr, org[r, 0], org[r, 1], org[r, 2],
+                                  dirs[r, 0], dirs[r, 1], dirs[r, 2], np.float32(1e30))
+            blocked[r] = occluded(h, buf, ib, b, addr, org[r, 0], org[r, 1], org[r, 2],
+                                  dirs[r, 0], dirs[r, 1], dirs[r, 2], tfar[r])
+
+    scene = pm.Scene(objects=(pm.Object(shape="sphere", params={"radius": 1.0, "segments": 48}),))
+    cs = compile_scene(scene, scene.render)
+    rs = RayScene(cs.positions, cs.faces)
+    rng = np.random.default_rng(4)
+    n = 4000
+    org = rng.uniform(-2.0, 2.0, (n, 3)).astype(np.float32)
+    dirs = rng.normal(size=(n, 3))
+    dirs = (dirs / np.linalg.norm(dirs, axis=1, keepdims=True)).astype(np.float32)
+    tfar = rng.uniform(0.0, 3.0, n).astype(np.float32)
+    prim = np.empty(n, dtype=np.int64)
+    blocked = np.empty(n, dtype=np.bool_)
+    shoot(rs.embree().handle, org, dirs, tfar, prim, blocked)
+    ref_prim = rs.closest(org, dirs, np.full(n, 1e30, dtype=np.float32))
+    ref_blocked = rs.occluded(org, dirs, tfar)
+    assert 0.1 < np.mean(prim >= 0) < 0.9
+    # Rays through a shared edge may name either triangle; those are rare.
+    assert np.mean(prim == ref_prim) > 0.999
+    assert np.array_equal(prim >= 0, ref_prim >= 0)
+    assert np.mean(blocked == ref_blocked) > 0.999 and 0.05 < blocked.mean() < 0.9
+    # No triangles: every ray misses.
+    empty = RayScene(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int32))
+    shoot(empty.embree().handle, org[:10], dirs[:10], tfar[:10], prim[:10], blocked[:10])
+    assert np.all(prim[:10] == -1) and not blocked[:10].any()
