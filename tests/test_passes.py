@@ -209,3 +209,30 @@ def test_progressive_passes_of_a_session_equal_one_render_and_restart_on_a_chang
     brighter = render(scene.with_values({"lights.0.intensity": 2.0}), spp=2)
     assert np.array_equal(img.rgb, brighter.rgb)
     assert not np.array_equal(img.rgb, render(scene, spp=2).rgb)
+
+
+def test_an_image_interrupted_inside_a_sample_is_no_pass(tmp_path, capsys):
+    """Images of more than TARGET_PATHS pixels trace a sample in pixel chunks: stopped between
+    two, some pixels hold one sample more. Its header says so, and merge refuses it."""
+    from photometria.io.images import write_exr
+    from photometria.trace.path import TARGET_PATHS
+    W = 513
+    H = -(-TARGET_PATHS // W)
+    scene = pm.Scene(render=pm.RenderSettings(width=W, height=H, renderer="path", spp=2, background=(0.5, 0.5, 0.5)))
+    cs = compile_scene(scene, scene.render)
+    acc = PathAccumulator(cs, None, 1)
+
+    def stop(stage, fraction):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        acc.add(2, progress=stop)
+    attrs = acc.attributes()
+    assert "photometria:spp" not in attrs and "photometria:incomplete" in attrs
+    a = tmp_path / "a.exr"
+    write_exr(a, acc.result()[0], attrs)
+    whole = PathAccumulator(cs, None, 1, sample_offset=4)
+    whole.add(1)
+    b = tmp_path / "b.exr"
+    write_exr(b, whole.result()[0], whole.attributes())
+    _refused(capsys, b, a, "-o", tmp_path / "out.exr", what="interrupted render")

@@ -39,6 +39,7 @@ A_OFFSET = "photometria:sample_offset"
 A_SEED = "photometria:seed"
 A_SCENE = "photometria:scene"
 A_RANGES = "photometria:sample_ranges"
+A_INCOMPLETE = "photometria:incomplete"
 MERGED_AOVS = ("variance", "normal", "albedo")
 
 _CS_ARRAYS = ("positions", "normals", "faces", "face_normals", "tri_material", "tri_shading", "materials",
@@ -77,6 +78,13 @@ def pass_attributes(cs, spp: int, sample_offset: int, scene_id: str | None = Non
     ``scene_hash(cs)`` where already known)."""
     return {A_SPP: int(spp), A_OFFSET: int(sample_offset), A_SEED: str(int(cs.settings.seed)),
             A_SCENE: scene_id or scene_hash(cs), A_RANGES: _format_ranges([(sample_offset, sample_offset + spp)])}
+
+
+def incomplete_attributes(cs, spp: int, sample_offset: int, scene_id: str | None = None) -> dict:
+    """The header of an image interrupted inside a sample (pixels hold spp or spp + 1 samples):
+    seed and scene, and ``photometria:incomplete`` instead of a sample range, so no merge takes it."""
+    return {A_SEED: str(int(cs.settings.seed)), A_SCENE: scene_id or scene_hash(cs),
+            A_INCOMPLETE: f"interrupted: pixels hold {spp} or {spp + 1} samples from {sample_offset}"}
 
 
 def _format_ranges(ranges) -> str:
@@ -121,6 +129,10 @@ class Pass:
         rgb, attrs = read_exr(self.path, with_attributes=True)
         if rgb.ndim != 3:
             raise PhotometriaError("the EXR has no R, G, B channels", "a photometria pass", file=path)
+        if A_INCOMPLETE in attrs:
+            raise PhotometriaError(f"an interrupted render whose pixels hold different sample counts "
+                                   f"({attrs[A_INCOMPLETE]})", "whole passes (interrupting a render "
+                                   "of this size keeps no pass to merge)", file=path)
         missing = [a for a in (A_SPP, A_OFFSET, A_SEED, A_SCENE) if a not in attrs]
         if missing:
             raise PhotometriaError(f"no {missing[0]} attribute: not a photometria path-traced pass",

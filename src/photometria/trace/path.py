@@ -691,9 +691,14 @@ class PathAccumulator:
     def attributes(self, spp=None) -> dict:
         """The EXR header attributes of the samples so far (or of the first ``spp`` of them):
         ``photometria:spp``, ``:sample_offset``, ``:seed``, ``:scene`` (docs/passes.md)."""
-        from ..passes import pass_attributes, scene_hash
+        from ..passes import incomplete_attributes, pass_attributes, scene_hash
         if self._scene_id is None:
             self._scene_id = scene_hash(self.cs)
+        count = self._sums[0]
+        if spp is None and count.size and int(count.max()) != self.spp:
+            # Interrupted inside a sample of a large image (its pixels go in chunks): some pixels
+            # hold one sample more; the image is right per pixel, but no pass to merge.
+            return incomplete_attributes(self.cs, self.spp, self.sample_offset, self._scene_id)
         return pass_attributes(self.cs, self.spp if spp is None else spp, self.sample_offset, self._scene_id)
 
 
