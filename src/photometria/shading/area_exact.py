@@ -38,7 +38,8 @@ from .records import (A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE, A_TWO_S
 DISK_POLYGON = 96      # sides of the polygon that stands in for a disk in Arvo's (Phong) specular term
 DISK_POLYGON_QUAD = 32  # ... and in the quadrature (Blinn-Phong) one, where each side costs evaluations
 QUAD_TOL = 1e-3        # error budget, relative to the integral, for the adaptive quadrature
-QUAD_MAX_DEPTH = 5
+QUAD_FLOOR = 1e-9      # ... but never below this fraction of a whole lobe's integral
+QUAD_MAX_DEPTH = 12   # deep enough to resolve a highlight of p = 10⁵ (σ ≈ 0.003 rad) on a light spanning π
 
 # Gauss–Legendre nodes and weights on [0, 1], orders 1, 2 and 4 (the adaptive ladder).
 GL1_X = np.array([0.5])
@@ -278,14 +279,51 @@ def _triangle_rule(A, B, C, order_x, order_w, ln0, ln1, ln2, model, n0, n1, n2, 
 
 
 @njit(cache=True)
+def _piece_cone(A, B, C, r0, r1, r2):
+    """(angle from r to the piece's central direction, the piece's angular radius), radians: a
+    bounding cone of the spherical triangle that the piece A, B, C (vectors from x) subtends."""
+    la = math.sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2])
+    lb = math.sqrt(B[0] * B[0] + B[1] * B[1] + B[2] * B[2])
+    lc = math.sqrt(C[0] * C[0] + C[1] * C[1] + C[2] * C[2])
+    if la == 0.0 or lb == 0.0 or lc == 0.0:
+        return 0.0, math.pi
+    m0 = A[0] / la + B[0] / lb + C[0] / lc
+    m1 = A[1] / la + B[1] / lb + C[1] / lc
+    m2 = A[2] / la + B[2] / lb + C[2] / lc
+    lm = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+    if lm == 0.0:
+        return 0.0, math.pi
+    m0 /= lm; m1 /= lm; m2 /= lm
+    radius = 0.0
+    for k in range(3):
+        if k == 0:
+            c = (A[0] * m0 + A[1] * m1 + A[2] * m2) / la
+        elif k == 1:
+            c = (B[0] * m0 + B[1] * m1 + B[2] * m2) / lb
+        else:
+            c = (C[0] * m0 + C[1] * m1 + C[2] * m2) / lc
+        radius = max(radius, math.acos(min(1.0, max(-1.0, c))))
+    return math.acos(min(1.0, max(-1.0, r0 * m0 + r1 * m1 + r2 * m2))), radius
+
+
+@njit(cache=True)
 def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc, stack, depth, tri):
     """∫ lobe(u) [· n·u] dω over polygon R[:count] by adaptive Gauss–Legendre on its fan triangles.
+
+    Both lobes peak at u = r (the mirror of v) and fall off over an angle σ: max(0, r·u)^p ≈
+    exp(−p θ²/2) gives σ = 1/√p for Phong, and h turning half as fast as u gives σ = 2/√p for
+    Blinn-Phong. A piece within 3σ of the peak is split until it is no wider than σ/2 whatever
+    its quadrature says — otherwise every node of a piece can miss a narrow highlight, agree with
+    the others on nearly nothing, and the piece be accepted — and then needs orders 2 and 4 to
+    agree — within the piece's share of the error budget, or within QUAD_TOL of its own value.
+    Pieces away from the peak may stop at orders 1 and 2.
 
     ``stack`` (4·QUAD_MAX_DEPTH + 8, 3, 3), ``depth`` (same length, int) and ``tri`` (3, 3) are scratch.
     """
     A = tri[0]
     B = tri[1]
     C = tri[2]
+    sigma = (2.0 if model == MODEL_BLINN_PHONG else 1.0) / math.sqrt(max(p, 1.0))
     # A first estimate of the whole integral sets an absolute error budget, shared out among the
     # pieces (a quarter per split), so that pieces which hardly contribute are not refined.
     estimate = 0.0
@@ -296,7 +334,12 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
             C[c] = R[k + 1, c]
         estimate += _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
                                    r0, r1, r2, p, wc)
-    budget = QUAD_TOL * abs(estimate) + 1e-300
+    # The whole lobe's integral, ∫ max(0, r·u)^p dω = 2π/(p+1) (four times that for Blinn-Phong,
+    # whose lobe is twice as wide), floors the budget at 1e-9 of a full highlight's: a light that
+    # catches only the far tail of a highlight is still integrated to 0.1% of its own value down to
+    # there, but an exponentially small tail (1e-100) is not refined for nothing.
+    lobe = 2.0 * math.pi / (p + 1.0) * (4.0 if model == MODEL_BLINN_PHONG else 1.0)
+    budget = QUAD_TOL * max(abs(estimate), QUAD_FLOOR * lobe)
     total = 0.0
     for k in range(1, count - 1):
         for c in range(3):
@@ -313,14 +356,32 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
                 C[c] = stack[top, 2, c]
             lev = depth[top]
             share = budget / ((count - 2) * 4.0 ** lev)
-            # Orders 1, 2, then 4: small pieces (most of a finely tessellated light) stop early.
-            lo = _triangle_rule(A, B, C, GL1_X, GL1_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
-            hi = _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, wc)
-            if abs(hi - lo) > share:
-                lo = hi
-                hi = _triangle_rule(A, B, C, GL4_X, GL4_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
-                                    r0, r1, r2, p, wc)
-            if lev >= QUAD_MAX_DEPTH or abs(hi - lo) <= share:
+            off_peak, radius = _piece_cone(A, B, C, r0, r1, r2)
+            near = off_peak - radius < 3.0 * sigma
+            if near and radius > 0.5 * sigma and lev < QUAD_MAX_DEPTH:
+                accept = False
+                hi = 0.0
+            else:
+                if near:
+                    lo = _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                        r0, r1, r2, p, wc)
+                    hi = _triangle_rule(A, B, C, GL4_X, GL4_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                        r0, r1, r2, p, wc)
+                else:
+                    # Orders 1, 2, then 4: small pieces (most of a finely tessellated light) stop early.
+                    lo = _triangle_rule(A, B, C, GL1_X, GL1_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                        r0, r1, r2, p, wc)
+                    hi = _triangle_rule(A, B, C, GL2_X, GL2_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                        r0, r1, r2, p, wc)
+                    if abs(hi - lo) > share:
+                        lo = hi
+                        hi = _triangle_rule(A, B, C, GL4_X, GL4_W, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                            r0, r1, r2, p, wc)
+                # The integrand is never negative, so pieces each within QUAD_TOL of their own value
+                # add up to within QUAD_TOL of the whole: a piece may pass on either test.
+                err = abs(hi - lo)
+                accept = lev >= QUAD_MAX_DEPTH or err <= share or err <= QUAD_TOL * abs(hi)
+            if accept:
                 total += hi
                 continue
             # Split at the edge midpoints into four.
