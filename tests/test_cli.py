@@ -341,7 +341,9 @@ BAD_MESHES = [
     ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", ["out of range"]),
     ("range.ply", TRIANGLE_PLY.replace("3 0 1 2", "3 0 1 7"), ["out of range"]),
     ("degenerate.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", ["no valid triangle"]),
-    ("empty.obj", "", ["no valid triangle"]),
+    ("empty.obj", "", ["the file is empty"]),
+    ("empty.ply", "", ["the file is empty"]),
+    ("empty.stl", b"", ["the file is empty"]),
     ("nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", ["no valid triangle"]),
     ("garbage.ply", b"garbage\x00\x01\x02 not a mesh", ["cannot read"]),
     ("garbage.stl", bytes(range(256)) + bytes(range(44)), []),
@@ -661,3 +663,96 @@ def test_python_render_interrupted_warns_with_the_sample_count():
     assert image.interrupted and 1 <= image.spp < 16
     image = render(scene, renderer="path", spp=2, width=8, height=6)
     assert not image.interrupted and image.spp == 2
+
+
+# ------------------------------------------------------------------ what a new user ran into (issue 12)
+
+def _gltf_triangle(uri_image=None, mode=4):
+    """A one-triangle glTF (as JSON text) with TEXCOORD_0 and, if given, a baseColorTexture image uri."""
+    import base64
+    import json
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    uv = np.array([[0, 0], [1, 0], [0, 1]], np.float32).tobytes()
+    blob = pos + uv
+    prim = {"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "mode": mode}
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [prim]}],
+           "buffers": [{"byteLength": len(blob),
+                        "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}],
+           "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                          "min": [0, 0, 0], "max": [1, 1, 0]},
+                         {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}]}
+    if uri_image is not None:
+        prim["material"] = 0
+        doc.update(materials=[{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+                   textures=[{"source": 0}], images=[{"uri": uri_image}])
+    return json.dumps(doc)
+
+
+def test_mesh_path_that_is_a_folder(capsys, here):
+    (here / "m.obj").mkdir()
+    (here / "s.toml").write_text('[[objects]]\nmesh = "m.obj"\n')
+    render_error(capsys, here, "s.toml", file="s.toml", line=2, says=['mesh = "m.obj": is a folder'])
+    render_error(capsys, here, "m.obj", file="m.obj", says=["folder"])
+
+
+def test_corrupt_texture_names_the_file_not_a_python_object(capsys, here):
+    (here / "t.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")
+    (here / "m.mtl").write_text("newmtl a\nmap_Kd t.png\n")
+    (here / "m.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                "usemtl a\nf 1/1 2/2 3/3\n")
+    last = render_error(capsys, here, "m.obj", file="t.png", says=["cannot read the texture image"])
+    assert "0x" not in last and "BytesIO" not in last and "object at" not in last
+    import base64
+    (here / "g.gltf").write_text(_gltf_triangle("data:image/png;base64," + base64.b64encode(b"garbage").decode()))
+    last = render_error(capsys, here, "g.gltf", file="g.gltf", says=["/images/0", "cannot read the texture image"])
+    assert "0x" not in last and "BytesIO" not in last
+
+
+def test_missing_texture_is_an_error(capsys, here):
+    (here / "m.mtl").write_text("newmtl a\nKd 1 1 1\nmap_Kd gone.png\n")
+    (here / "m.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                "usemtl a\nf 1/1 2/2 3/3\n")
+    render_error(capsys, here, "m.obj", file="m.mtl", line=3, says=["map_Kd texture 'gone.png' not found"])
+    (here / "g.gltf").write_text(_gltf_triangle("gone.png"))
+    render_error(capsys, here, "g.gltf", file="g.gltf", says=['/images/0: uri = "gone.png": texture image not found'])
+
+
+def test_points_only_gltf_is_one_line(capsys, here):
+    (here / "p.gltf").write_text(_gltf_triangle(mode=0))
+    before = files(here)
+    rc, out, err = run(capsys, "render", "p.gltf", *SIZE)
+    assert_error(rc, err, "no triangle primitives", "skipped 1 point", file="p.gltf")
+    assert err.count("\n") == 1, err
+    assert files(here) == before
+
+
+@pytest.mark.parametrize("name,text", [("empty.toml", ""), ("lights.toml", '[[lights]]\ntype = "point"\n'
+                                        'position = [0, 1, 0]\n'),
+                                       ("nomesh.gltf", '{"asset": {"version": "2.0"}, "scene": 0, '
+                                        '"scenes": [{"nodes": [0]}], "nodes": [{"name": "empty"}]}')])
+def test_scene_without_objects_warns_and_renders_the_background(capsys, here, name, text):
+    """Decided: not an error (an empty scene is a valid scene, three.js and Mitsuba render one),
+    but one warning line naming the file, and the background in the image."""
+    (here / name).write_text(text)
+    rc, out, err = run(capsys, "render", name, "-o", "e.pfm", *SIZE)
+    assert rc == 0, err
+    assert err.splitlines()[0] == f"photometria: warning: {name}: the scene has no objects; " \
+                                  "the image shows only the background"
+    assert np.all(read_pfm(here / "e.pfm") == 0)
+    if name == "empty.toml":  # a background colour shows
+        (here / name).write_text("[render]\nbackground = [0.25, 0.5, 1]\n")
+        rc, out, err = run(capsys, "render", name, "-o", "b.pfm", "-q", *SIZE)
+        assert rc == 0 and "no objects" in err
+        np.testing.assert_allclose(read_pfm(here / "b.pfm"), np.broadcast_to([0.25, 0.5, 1], (24, 32, 3)))
+
+
+def test_empty_and_garbage_files(capsys, here):
+    for name in ("e.glb", "e.gltf"):
+        (here / name).write_bytes(b"")
+        render_error(capsys, here, name, file=name, says=["the file is empty"])
+    rng = np.random.default_rng(1)
+    for name in ("g.glb", "g.gltf", "g.toml", "g.obj", "g.ply", "g.stl"):
+        (here / name).write_bytes(rng.integers(0, 256, 700, dtype=np.uint8).tobytes())
+        render_error(capsys, here, name, file=name)

@@ -34,3 +34,68 @@ def test_error_and_warning_lines_have_one_shape():
     e = PhotometriaError("two\nlines", "x\ny", file="f")
     assert error_line(e).count("\n") == 0
     assert warning_line("a\nb") == "photometria: warning: a b"
+
+
+@pytest.mark.parametrize("kw,says", [
+    (dict(lights=photometria.PointLight(position=(0, 1, 0))), "lights is a PointLight, not a list of lights"),
+    (dict(objects=photometria.Object(shape="sphere")), "objects is an Object, not a list of objects"),
+    (dict(lights=[photometria.AmbientLight()]), "an AmbientLight goes in ambient="),
+    (dict(lights=[3]), "lights[0] is an int, not a light"),
+    (dict(materials=[photometria.Material()]), "materials is a list, not a dict"),
+    (dict(camera=(0, 0, 5)), "camera is a tuple, not a Camera"),
+    (dict(render={"width": 3}), "render is a dict, not a RenderSettings"),
+    (dict(ambient=0.1), "ambient is a float, not an AmbientLight"),
+])
+def test_scene_parts_of_the_wrong_kind_are_photometria_errors(kw, says):
+    """Regression: Scene(lights=PointLight()) raised a bare TypeError."""
+    with pytest.raises(PhotometriaError) as e:
+        photometria.Scene(**kw)
+    assert says in str(e.value) and "\n" not in str(e.value) and e.value.expected
+
+
+def test_help_shows_the_render_keywords():
+    import inspect
+    import pydoc
+    params = inspect.signature(photometria.render).parameters
+    for name in ("width", "height", "renderer", "shading", "spp", "seed", "exposure", "tonemap", "aovs", "progress"):
+        assert name in params and params[name].kind is inspect.Parameter.KEYWORD_ONLY
+    assert "spp=None" in pydoc.render_doc(photometria.render, renderer=pydoc.plaintext)
+    with pytest.raises(PhotometriaError, match='did you mean "width"'):
+        photometria.render(photometria.Scene(), widht=8)
+
+
+def test_rendering_an_empty_scene_warns_with_the_caller_line():
+    scene = photometria.Scene(render=photometria.RenderSettings(width=4, height=3, background=(0.5, 0.5, 0.5)))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        line = inspect.currentframe().f_lineno + 1
+        image = photometria.render(scene)
+    ours = [w for w in caught if issubclass(w.category, PhotometriaWarning)]
+    assert [str(w.message) for w in ours] == ["the scene has no objects; the image shows only the background"]
+    assert (ours[0].filename, ours[0].lineno) == (__file__, line)
+    assert (image.rgb == 0.5).all()
+
+
+def test_trimesh_log_messages_do_not_reach_the_terminal(tmp_path, capfd, monkeypatch):
+    """trimesh logs notes such as "unable to use sparse matrix, falling back!" (with a traceback)
+    through logging's last-resort handler onto stderr; loading a mesh must keep them quiet."""
+    import logging
+
+    import trimesh
+
+    from photometria.io.meshes import load_mesh
+
+    real = trimesh.load
+
+    def chatty(*a, **k):
+        logging.getLogger("trimesh").warning("unable to use sparse matrix, falling back!")
+        return real(*a, **k)
+
+    monkeypatch.setattr(trimesh, "load", chatty)
+    level = logging.getLogger("trimesh").level
+    (tmp_path / "t.stl").write_text("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                                    "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n")
+    capfd.readouterr()
+    (part,) = load_mesh(tmp_path / "t.stl")
+    assert capfd.readouterr().err == ""
+    assert logging.getLogger("trimesh").level == level  # restored

@@ -232,15 +232,15 @@ def test_flat_and_gouraud_shading_use_the_texture(tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore:.*map_Kd options")
-def test_a_missing_map_kd_file_warns_and_draws_untextured(tmp_path):
+def test_a_missing_map_kd_file_is_an_error(tmp_path):
+    """A missing file is bad input (SPEC §9); it used to be only a warning, easy to miss."""
     obj = quad_files(tmp_path, mtl_extra="Kd 0.3 0.6 0.9\n", texture="nowhere.png")
-    with pytest.warns(PhotometriaWarning, match="nowhere.png"):
-        (part,) = load_mesh(obj)
-    assert part.material.kd_texture is None and part.uvs is None and part.material.kd == (0.3, 0.6, 0.9)
-    with pytest.warns(PhotometriaWarning):
-        image = pm.render(quad_scene(obj))
-    hit = np.isfinite(image.aovs["depth"])
-    assert np.allclose(image.aovs["albedo"][hit], [0.3, 0.6, 0.9], atol=1e-6)
+    with pytest.raises(PhotometriaError, match="map_Kd texture 'nowhere.png' not found") as e:
+        load_mesh(obj)
+    assert e.value.file.endswith(".mtl") and e.value.line is not None
+    (tmp_path / "nowhere.png").mkdir()
+    with pytest.raises(PhotometriaError, match="map_Kd texture 'nowhere.png' is a folder"):
+        load_mesh(obj)
 
 
 @pytest.mark.filterwarnings("ignore:.*map_Kd options")

@@ -22,9 +22,33 @@ def load_scene(path, **options):
 
 
 def render(scene, **overrides):
-    """Render ``scene`` with ``[render]`` keys overridden by keyword; returns an :class:`Image`."""
+    """Render ``scene``; returns an :class:`Image` (``.rgb``: linear radiance in nits, ``.aovs``).
+
+    Keyword arguments override the scene's ``[render]`` keys (None: as the scene says); see
+    :class:`RenderSettings` for their units and ranges. ``aovs``: "all" (default) or a list of
+    AOV names to compute; ``progress(stage, fraction)`` reports how far it is; ``checkpoint =
+    (seconds, callback(image, spp_done))`` saves a path-traced render as it goes. An unknown
+    keyword is a PhotometriaError with a did-you-mean.
+    """
     from .rendering import render as _render
     return _render(scene, **overrides)
+
+
+def _render_signature():
+    """``render``'s signature with every ``[render]`` key by name, so that ``help()`` and editors
+    show them (the function itself takes ``**overrides`` and checks them)."""
+    import inspect
+    from dataclasses import fields
+    P = inspect.Parameter
+    params = [P("scene", P.POSITIONAL_OR_KEYWORD),
+              P("aovs", P.KEYWORD_ONLY, default="all"), P("progress", P.KEYWORD_ONLY, default=None),
+              P("checkpoint", P.KEYWORD_ONLY, default=None)]
+    taken = {p.name for p in params}
+    params += [P(f.name, P.KEYWORD_ONLY, default=None) for f in fields(RenderSettings) if f.name not in taken]
+    return inspect.Signature(params)
+
+
+render.__signature__ = _render_signature()
 
 
 def __getattr__(name):

@@ -10,7 +10,7 @@ import numpy as np
 from .compile import compile_scene
 from .errors import PhotometriaError, warn
 from .image import Image
-from .scene import Scene
+from .scene import AreaLight, Scene
 
 
 # The path tracer's AOVs: first-hit quantities (a path has no separate ambient/diffuse/specular),
@@ -41,6 +41,11 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs="all", **overrides
     if not isinstance(scene, Scene):
         raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
     settings = scene.render.with_overrides(**overrides)
+    if not scene.objects and not any(isinstance(light, AreaLight) for light in scene.lights):
+        # Not an error: an empty scene renders its background, as other renderers do; but a
+        # black image and no word is a puzzle (docs/errors.md).
+        warn((f"{scene.source}: " if scene.source else "") + "the scene has no objects; "
+             "the image shows only the background")
     threads = thread_count(settings.threads)
     numba.set_num_threads(threads)
     cs = compile_scene(scene, settings)

@@ -55,9 +55,8 @@ glTF has no ambient light; a file with lights gets none.
 - ``baseColorTexture`` (its image from a file beside the glTF, a data URI or a .glb bufferView,
   PNG or JPEG, sRGB-decoded; its sampler's ``wrapS``/``wrapT``; ``TEXCOORD_0``, v = 0 at the top
   of the image) → ``kd_texture``, multiplying ``kd`` (so ``baseColorFactor`` scales it; for a
-  metal it is b·(1 − m)·texture; ``ks`` is untextured). Another ``texCoord`` than 0, a missing
-  image file or an image in another format draws untextured (a warning); an unreadable image is an
-  error. Other textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
+  metal it is b·(1 − m)·texture; ``ks`` is untextured). Another ``texCoord`` than 0 or an image in
+  another format draws untextured (a warning); a missing or unreadable image file is an error. Other textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
   primitive without a material gets photometria's default material. A primitive without
   ``NORMAL`` is shaded with face normals in a glTF scene, as glTF requires flat normals then.
 
@@ -120,6 +119,7 @@ class GltfDocument:
         self.json = doc
         self.bin = bin_chunk
         self.notes: list[str] = []
+        self.skipped: list[str] = []  # what _mesh_parts left out (points, lines, hidden nodes)
         self.scene_notes: list[str] = []  # about lights and cameras: load_gltf_scene's alone
         self._buffers: dict = {}
         self._meshes: dict = {}
@@ -392,6 +392,8 @@ def read_gltf(path) -> GltfDocument:
         raise PhotometriaError("is a folder, not a glTF file", "a .gltf or .glb file", file=path) from None
     except OSError as e:
         raise PhotometriaError(f"cannot be read: {e.strerror or e}", "a readable glTF file", file=path) from None
+    if not data.strip():
+        raise PhotometriaError("the file is empty", "a glTF 2.0 file", file=path)
     bin_chunk = None
     if data[:4] == b"glTF":
         text, bin_chunk = _glb_chunks(path, data)
@@ -716,10 +718,11 @@ def _base_color_texture(d: GltfDocument, info, ptr: str):
                 raise d.error(f"{iptr}/uri", f"= {_show(uri)} is not a relative file name",
                               "a data: URI or a file name relative to the glTF file")
             p = d.path.parent / urllib.parse.unquote(uri)
-            if not p.exists():
-                warn(f"{d.path}: {iptr}: texture image {str(p)!r} not found; the material is untextured")
-                d._textures[key] = None
-                return None
+            if not p.is_file():
+                # A missing file is bad input (docs/errors.md), not a silently untextured material.
+                raise d.error(f"{iptr}/uri", f"= {_show(uri)}: texture image "
+                              + ("is a folder" if p.is_dir() else "not found"),
+                              "an image file relative to the glTF file's folder")
             source = p
             try:
                 data = p.read_bytes()
@@ -791,10 +794,13 @@ def _mesh_parts(d: GltfDocument) -> list:
                 if UV is None:
                     material = replace(material, kd_texture=None)
             out.append((P, Fw, Nw, material, _part_name(d, ni, node, mi, pi, len(prims)), ptr, UV))
+    d.skipped = []
     if skipped:
-        d.note(f"skipped {skipped} point, line or position-less primitive{'s' if skipped != 1 else ''}")
+        d.skipped.append(f"skipped {skipped} point, line or position-less primitive{'s' if skipped != 1 else ''}")
     if hidden:
-        d.note(f"skipped {hidden} mesh node{'s' if hidden != 1 else ''} with a zero scale (hidden)")
+        d.skipped.append(f"skipped {hidden} mesh node{'s' if hidden != 1 else ''} with a zero scale (hidden)")
+    for message in d.skipped:
+        d.note(message)
     return out
 
 
@@ -804,10 +810,13 @@ def gltf_mesh_parts(path) -> list:
     in world space (metres), counter-clockwise. Warns about what it ignores."""
     d = read_gltf(path)
     parts = _mesh_parts(d)
-    d.flush_notes()
     if not parts:
-        raise d.error("/meshes" if d.array("meshes") else "/", "the scene has no triangle primitives",
+        # One line: what was skipped is part of the error, not a warning before it.
+        why = "; ".join(d.skipped)
+        raise d.error("/meshes" if d.array("meshes") else "/",
+                      "the scene has no triangle primitives" + (f": {why}" if why else ""),
                       "a mesh node with triangles in the scene")
+    d.flush_notes()
     return parts
 
 

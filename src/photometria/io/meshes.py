@@ -25,7 +25,7 @@ Material mapping (into :class:`photometria.scene.Material`):
   Material's defaults. ``map_Kd file`` (relative to the MTL file; options such as ``-s``/``-o``
   are ignored with a warning) → ``kd_texture``, which multiplies ``Kd`` (``Kd`` defaults to 1
   then); the faces' ``vt`` become the part's ``uvs`` (repeat wrapping, v = 0 at the bottom of the
-  image). A missing texture file is a warning (untextured), an unreadable one an error. Other
+  image). A missing or unreadable texture file is an error. Other
   texture maps are ignored (with a warning).
 - glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
   material; with ``metallicFactor`` or ``roughnessFactor``, a "blinn-phong" approximation;
@@ -36,6 +36,7 @@ Material mapping (into :class:`photometria.scene.Material`):
 
 from __future__ import annotations
 
+import logging
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -220,6 +221,12 @@ def load_mesh(path) -> list[MeshPart]:
     if not path.is_file():
         raise PhotometriaError("mesh file not found" if not path.exists() else "mesh path is not a file",
                                _EXPECTED_FORMAT, file=path)
+    try:
+        empty = path.stat().st_size == 0
+    except OSError:
+        empty = False  # reading it reports why
+    if empty:
+        raise PhotometriaError("the file is empty", f"a mesh file in {ext[1:].upper()} format", file=path)
     if ext == ".obj":
         raw = _load_obj(path)
     elif ext in (".gltf", ".glb"):
@@ -700,7 +707,8 @@ _MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-c
 
 def _map_kd(path: Path, no: int, line: str, loaded: dict):
     """The Texture of a ``map_Kd [options] file`` line (file relative to the MTL file), or None
-    with a warning when the file does not exist. Raises PhotometriaError for an unreadable image."""
+    (with a warning) for a line without a file name. Raises PhotometriaError for a missing or
+    unreadable image."""
     from ..shading.texture import load_texture
 
     toks = line.split()[1:]
@@ -727,8 +735,10 @@ def _map_kd(path: Path, no: int, line: str, loaded: dict):
     candidates = [path.parent / name, path.parent / Path(name.replace("\\", "/")).name]
     found = next((c for c in candidates if c.is_file()), None)
     if found is None:
-        warn(f"{path}:{no}: texture {name!r} not found; the material is untextured")
-        return None
+        # A missing file is bad input (docs/errors.md), not a silently untextured material.
+        what = "is a folder" if candidates[0].is_dir() else "not found"
+        raise PhotometriaError(f"map_Kd texture {name!r} {what}", "an image file relative to the MTL file's folder",
+                               file=path, line=no)
     if found not in loaded:
         loaded[found] = load_texture(found)
     return loaded[found]
@@ -786,12 +796,20 @@ def _trimesh_error(path: Path, ext: str, err: Exception) -> PhotometriaError:
 def _load_with_trimesh(path: Path, ext: str):
     import trimesh
 
+    # trimesh logs its own notes (e.g. "unable to use sparse matrix, falling back!" with a
+    # traceback, where scipy is missing) through Python's last-resort handler, onto the user's
+    # terminal: photometria reports what matters about a file itself.
+    log = logging.getLogger("trimesh")
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except PhotometriaError:
         raise
     except Exception as e:  # trimesh raises many kinds (ValueError, KeyError, struct.error, ...)
         raise _trimesh_error(path, ext, e) from None
+    finally:
+        log.setLevel(level)
 
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
         raise PhotometriaError("the mesh has no valid triangle (no faces in the file)",

@@ -463,7 +463,8 @@ class _Loader:
                              "a file ending in " + ", ".join(MESH_SUFFIXES))
         full = self.base_dir / value
         if not full.is_file():
-            raise self.error(path, f'{_show_key(path)} = "{value}": no such file {full}',
+            what = f"is a folder ({full})" if full.is_dir() else f"no such file {full}"
+            raise self.error(path, f'{_show_key(path)} = "{value}": {what}',
                              "a mesh file, relative to the scene file's folder")
 
 

@@ -33,18 +33,30 @@ class Scene:
 
     def __post_init__(self):
         s = object.__setattr__
-        s(self, "lights", tuple(self.lights))
-        s(self, "objects", tuple(self.objects))
+        s(self, "lights", _sequence(self.lights, "lights", "lights", "lights=[PointLight(...), ...]"))
+        s(self, "objects", _sequence(self.objects, "objects", "objects", "objects=[Object(...), ...]"))
+        if not hasattr(self.materials, "items"):
+            raise PhotometriaError(f"materials is {_a(self.materials)}, not a dict",
+                                   'a dict of names to materials: materials={"jade": Material(...)}', key="materials")
         s(self, "materials", dict(self.materials))
+        for key, value, kind in (("camera", self.camera, Camera), ("render", self.render, RenderSettings)):
+            if not isinstance(value, kind):
+                raise PhotometriaError(f"{key} is {_a(value)}, not a {kind.__name__}",
+                                       f"{key}={kind.__name__}(...)", key=key)
+        if self.ambient is not None and not isinstance(self.ambient, AmbientLight):
+            raise PhotometriaError(f"ambient is {_a(self.ambient)}, not an AmbientLight",
+                                   "ambient=AmbientLight(...) or None", key="ambient")
         for i, light in enumerate(self.lights):
             if not isinstance(light, (PointLight, SpotLight, DirectionalLight, AreaLight)):
-                raise PhotometriaError(f"lights[{i}] is a {type(light).__name__}, not a light", "PointLight, SpotLight, DirectionalLight or AreaLight")
+                hint = "; an AmbientLight goes in ambient=" if isinstance(light, AmbientLight) else ""
+                raise PhotometriaError(f"lights[{i}] is {_a(light)}, not a light" + hint,
+                                       "PointLight, SpotLight, DirectionalLight or AreaLight")
         for name, m in self.materials.items():
             if not isinstance(m, Material):
                 raise PhotometriaError(f"materials.{name} is not a Material", "Material(...)")
         for i, obj in enumerate(self.objects):
             if not isinstance(obj, Object):
-                raise PhotometriaError(f"objects[{i}] is a {type(obj).__name__}, not an Object", "Object(...)")
+                raise PhotometriaError(f"objects[{i}] is {_a(obj)}, not an Object", "Object(...)")
             if isinstance(obj.material, str) and obj.material not in self.materials:
                 hint = did_you_mean(obj.material, self.materials)
                 raise PhotometriaError(f"unknown material {obj.material!r}" + (f", {hint}" if hint else ""),
@@ -65,3 +77,20 @@ class Scene:
 
     def with_render(self, **overrides) -> "Scene":
         return replace(self, render=self.render.with_overrides(**overrides))
+
+
+def _sequence(value, key: str, what: str, example: str) -> tuple:
+    """A list or tuple of scene parts as a tuple; one part or anything else is a clear error
+    (``tuple(PointLight())`` would raise a bare TypeError)."""
+    if isinstance(value, (list, tuple)):
+        return tuple(value)
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise PhotometriaError(f"{key} is {_a(value)}, not a list of {what}", f"a list: {example}",
+                               key=key)
+    return tuple(value)
+
+
+def _a(value) -> str:
+    """'a PointLight', 'an int': the type of ``value`` with its article, for messages."""
+    name = type(value).__name__
+    return ("an " if name[:1].lower() in "aeiou" else "a ") + name

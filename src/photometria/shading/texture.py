@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -109,7 +110,14 @@ def decode_image(data: bytes, source, **tex_kw) -> Texture:
     except PhotometriaError:
         raise
     except Exception as e:  # Pillow raises many kinds (UnidentifiedImageError, OSError, SyntaxError, ...)
-        text = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        if len(data) == 0:
+            text = "the file is empty"
+        elif isinstance(e, PILImage.UnidentifiedImageError):
+            # Pillow's own message names its in-memory buffer ("<_io.BytesIO object at 0x...>").
+            text = "not an image format photometria can read"
+        else:
+            text = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            text = re.sub(r"<[^<>]* at 0x[0-9a-fA-F]+>", "the image", text)
         raise PhotometriaError(f"cannot read the texture image ({text[:200]})", "a PNG or JPEG image",
                                file=source) from None
     return Texture(srgb_decode(a).astype(np.float32), name=str(source), **tex_kw)
