@@ -756,3 +756,61 @@ def test_empty_and_garbage_files(capsys, here):
     for name in ("g.glb", "g.gltf", "g.toml", "g.obj", "g.ply", "g.stl"):
         (here / name).write_bytes(rng.integers(0, 256, 700, dtype=np.uint8).tobytes())
         render_error(capsys, here, name, file=name)
+
+
+# ------------------------------------------------------------------ the README's commands
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _readme():
+    with open(os.path.join(REPO, "README.md"), encoding="utf-8") as f:
+        return f.read()
+
+
+def _shell_lines(text):
+    for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
+        for line in block.splitlines():
+            for command in line.split("#")[0].split("&&"):
+                if command.strip():
+                    yield command.strip()
+
+
+def test_readme_renders_are_ignored_by_git():
+    """Renders of the README's commands land in the repository's root: .gitignore covers them."""
+    import fnmatch
+    import shlex
+    with open(os.path.join(REPO, ".gitignore"), encoding="utf-8") as f:
+        root_patterns = [p.strip()[1:] for p in f if p.strip().startswith("/") and "/" not in p.strip()[1:]]
+    outputs = []
+    for command in list(_shell_lines(_readme())) + [m for m in re.findall(r"`(photometria render [^`]*)`", _readme())]:
+        words = shlex.split(command)
+        if words[:2] != ["photometria", "render"] or "[" in command:
+            continue
+        if "-o" in words:
+            outputs.append(words[words.index("-o") + 1])
+        else:
+            scene = next((w for w in words[2:] if not w.startswith("-")), None)
+            outputs.append((os.path.splitext(os.path.basename(scene))[0] if scene else "demo") + ".png")
+    assert len(outputs) >= 4, outputs
+    for out in outputs:
+        assert "/" not in out and any(fnmatch.fnmatch(out, p) for p in root_patterns), (out, root_patterns)
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    commands = [c for c in re.findall(r"```sh\n(.*?)\n```", _readme(), flags=re.S) if "pytest" in c]
+    assert len(commands) == 1
+    with open(os.path.join(REPO, ".ci", "run"), encoding="utf-8") as f:
+        assert commands[0] in f.read().splitlines()
+
+
+def test_readme_cornell_sample_count_is_the_files():
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
+    m = re.search(r"\(`examples/cornell\.toml`,\s*(\d+)×(\d+), (\d+) samples per pixel\)", _readme())
+    assert m, "the README no longer describes examples/cornell.toml"
+    with open(os.path.join(REPO, "examples", "cornell.toml"), "rb") as f:
+        render = tomllib.load(f)["render"]
+    assert (render["width"], render["height"], render["spp"]) == tuple(int(g) for g in m.groups())

@@ -2,7 +2,7 @@
 units, materials, geometry, the .glb container and bad input.
 
 Files are written here, in tmp_path (JSON with base64 data-URI buffers); the Khronos validator's
-KHR_lights_punctual test files are read from the shared assets (PHOTOMETRIA_ASSETS), never copied.
+KHR_lights_punctual test files are read from the shared assets (tests/assets.py), never copied.
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ from __future__ import annotations
 import base64
 import json
 import math
-import os
 import re
 import struct
 import warnings
@@ -26,18 +25,13 @@ from photometria.io.bare_mesh import auto_camera, mesh_scene
 from photometria.io.gltf import gltf_lights, image_size, load_gltf_scene, read_gltf
 from photometria.io.meshes import load_mesh
 
-ASSETS = Path(os.environ.get("PHOTOMETRIA_ASSETS", Path(__file__).resolve().parents[2] / "shared" / "assets"))
+from assets import asset
+
 VALIDATOR = "gltf/lights_punctual/validator"
 ERROR_LINE = re.compile(r"^photometria: error: \S.* \(.+\)$")
 S = math.sqrt(0.5)
 DOWN = [-S, 0.0, 0.0, S]  # rotation −90° about X: the node's −Z turns to −Y (looking/pointing down)
 
-
-def asset(rel):
-    p = ASSETS / rel
-    if not p.exists():
-        pytest.skip(f"asset {rel} not available (set PHOTOMETRIA_ASSETS)")
-    return p
 
 
 # ----------------------------------------------------------------------------- writing glTF files

@@ -3,7 +3,6 @@
 import base64
 import json
 import math
-import os
 import struct
 import warnings
 from pathlib import Path
@@ -15,14 +14,9 @@ from photometria import PhotometriaError, PhotometriaWarning
 from photometria.geometry.normals import face_normals
 from photometria.io.meshes import MeshPart, clean_mesh, load_mesh, parse_mtl
 
-ASSETS = Path(os.environ.get("PHOTOMETRIA_ASSETS", Path(__file__).resolve().parents[2] / "shared" / "assets"))
+from assets import asset
 
 
-def asset(rel):
-    p = ASSETS / rel
-    if not p.exists():
-        pytest.skip(f"asset {rel} not available (set PHOTOMETRIA_ASSETS)")
-    return p
 
 
 def write(tmp_path, name, text):

@@ -672,7 +672,7 @@ _WRAPS = (10497, 33071, 33648)
 
 def _base_color_texture(d: GltfDocument, info, ptr: str):
     """The Texture of a ``baseColorTexture`` textureInfo (None, with a note, where it cannot be
-    used: another texCoord set, no image photometria can decode, a missing image file)."""
+    used: another texCoord set, no PNG or JPEG source). A missing or unreadable image file is an error."""
     from ..shading.texture import decode_image
 
     info = d.obj(info, ptr)
