@@ -413,7 +413,7 @@ BAD_FLAGS = [
     (["--max-depth", "-1"], ["--max-depth: -1"]),
     (["--seed", "-1"], ["--seed: -1"]),
     (["--checkpoint", "0"], ["--checkpoint: 0 is out of range"]),
-    (["--renderer", "path", "--aov", "illuminance"], ["--aov: 'illuminance' is not produced by the path renderer"]),
+    (["--renderer", "path", "--aov", "illuminance"], ["--aov: aov 'illuminance' is not produced by the path renderer"]),
     (["--aov", "difuse"], ["--aov: ", 'did you mean "diffuse"']),
     (["--aov", "bogus"], ["--aov: ", "bogus"]),
     (["--shadows"], ['did you mean "--no-shadows"']),
