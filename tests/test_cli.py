@@ -345,7 +345,7 @@ BAD_MESHES = [
     ("empty.ply", "", ["the file is empty"]),
     ("empty.stl", b"", ["the file is empty"]),
     ("nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", ["no valid triangle"]),
-    ("garbage.ply", b"garbage\x00\x01\x02 not a mesh", ["cannot read"]),
+    ("garbage.ply", b"garbage\x00\x01\x02 not a mesh", ["not a PLY file"]),
     ("garbage.stl", bytes(range(256)) + bytes(range(44)), []),
     ("garbage.obj", "v 0 0 0\nv 1 0 zz\nv 0 1 0\nf 1 2 3\n", ["vertex"]),
 ]

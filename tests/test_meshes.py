@@ -238,7 +238,7 @@ def test_missing_unknown_and_unreadable_files(tmp_path):
     with pytest.raises(PhotometriaError, match="cannot read vertex") as e:
         load_mesh(write(tmp_path, "bad.obj", "v 0 0 zero\n"))
     assert e.value.line == 1
-    with pytest.raises(PhotometriaError, match="cannot read") as e:
+    with pytest.raises(PhotometriaError, match="no end_header") as e:
         load_mesh(write(tmp_path, "bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nbroken\n"))
     assert e.value.file.endswith("bad.ply")
     with pytest.raises(PhotometriaError, match="invalid glTF JSON") as e:

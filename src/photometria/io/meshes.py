@@ -13,8 +13,9 @@ as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a mil
 anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
 a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
 made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
-different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY and STL go through trimesh with ``process=False``, which keeps their
-vertices and normals as stored. glTF and GLB are read by :mod:`photometria.io.gltf` (node
+different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY is read by :mod:`photometria.io.ply` (any encoding, any
+polygon sizes, its own ``nx ny nz`` normals); STL goes through trimesh with ``process=False``,
+and its triangles' corners are welded where they are equal. glTF and GLB are read by :mod:`photometria.io.gltf` (node
 transforms, the scene's nodes, per-primitive materials), which trimesh gets wrong in places.
 
 Material mapping (into :class:`photometria.scene.Material`):
@@ -227,14 +228,19 @@ def load_mesh(path) -> list[MeshPart]:
         empty = False  # reading it reports why
     if empty:
         raise PhotometriaError("the file is empty", f"a mesh file in {ext[1:].upper()} format", file=path)
+    short = 0
     if ext == ".obj":
         raw = _load_obj(path)
+    elif ext == ".ply":
+        from .ply import read_ply
+        V, F, N, short = read_ply(path)
+        raw = [(V, F, N, None, path.stem, None, None)]
     elif ext in (".gltf", ".glb"):
         from .gltf import gltf_mesh_parts
         raw = gltf_mesh_parts(path)
     else:
         raw = _load_with_trimesh(path, ext)
-    parts, dropped = [], 0
+    parts, dropped = [], short
     for V, F, N, material, name, key, UV in raw:
         # No face numbers in messages here: trimesh renumbers faces when it triangulates, and
         # OBJ faces were already checked, with their line, while parsing.
@@ -817,9 +823,7 @@ def _load_with_trimesh(path: Path, ext: str):
     V = np.asarray(loaded.vertices, dtype=np.float64)
     F = np.asarray(loaded.faces, dtype=np.int64)
     N = None
-    if ext == ".ply":
-        N = _ply_normals(loaded, len(V))
-    elif ext == ".stl":
+    if ext == ".stl":
         # STL stores three separate corners per triangle; weld exactly equal positions so that
         # smooth ("vertex"/"auto") normals can see which triangles touch. NaN is checked first
         # because it never compares equal.
@@ -828,27 +832,3 @@ def _load_with_trimesh(path: Path, ext: str):
         V, inv = np.unique(V + 0.0, axis=0, return_inverse=True)
         F = inv.reshape(-1)[F]
     return [(V, F, N, None, path.stem, None, None)]
-
-
-def _ply_normals(mesh, n_vertices: int):
-    """The PLY's own ``nx ny nz`` vertex properties (trimesh's computed normals don't count).
-
-    trimesh keeps the raw vertex element as a dict of columns for ASCII files and as one numpy
-    structured array for binary ones: both are indexed by property name.
-    """
-    raw = (mesh.metadata or {}).get("_ply_raw")
-    vert = raw.get("vertex") if isinstance(raw, dict) else None
-    data = vert.get("data") if isinstance(vert, dict) else None
-    if isinstance(data, np.ndarray):
-        names = data.dtype.names or ()
-    elif isinstance(data, dict):
-        names = tuple(data)
-    else:
-        return None
-    if not all(k in names for k in ("nx", "ny", "nz")):
-        return None
-    try:
-        N = np.column_stack([np.asarray(data[k], dtype=np.float64).reshape(-1) for k in ("nx", "ny", "nz")])
-    except (TypeError, ValueError):
-        return None
-    return N if N.shape == (n_vertices, 3) else None
