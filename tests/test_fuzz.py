@@ -4,8 +4,9 @@ with one ``photometria: error: ...`` line last on stderr. Never an exception, ne
 
 Valid files are mutated with hypothesis: TOML scenes structurally (values replaced by other
 types and by NaN, infinities, huge, tiny and negative numbers; keys dropped, added and renamed;
-tables renamed) and as text (truncated, spliced); OBJ and PLY meshes and glTF files by token and
-by byte. Every case renders in-process at 16×12 into a PFM, so the radiance itself is checked for
+tables renamed) and as text (truncated, spliced); OBJ, ASCII PLY and STL meshes and glTF files by
+token and by byte; binary PLY (both endians) and STL by value (floats, indices, polygon sizes,
+counts), by byte, truncated, spliced, and through their header's text. Every case renders in-process at 16×12 into a PFM, so the radiance itself is checked for
 NaN. Examples are few and small, so the file runs in well under a minute once numba's cache is
 warm. A few hand-written cases at the end pin down what the fuzzing is meant to find.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+import os
 import re
 import string
 import sys
@@ -36,7 +38,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-FUZZ = settings(max_examples=80, deadline=None, database=None,
+# PHOTOMETRIA_FUZZ_EXAMPLES=500 fuzzes longer (the default keeps the suite quick).
+FUZZ = settings(max_examples=int(os.environ.get("PHOTOMETRIA_FUZZ_EXAMPLES", 80)), deadline=None, database=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
                                        HealthCheck.data_too_large])
 SIZE = ["--width", "16", "--height", "12", "--quiet"]
@@ -448,6 +451,137 @@ def test_fuzz_ply(capsys, data):
         mesh = Path(d) / "m.ply"
         mesh.write_bytes(corrupt_text(PLY_TEXT, data))
         render_outcome(capsys, mesh, *(["--ground"] if data.draw(st.booleans()) else []))
+
+
+# Binary PLY (both endians, quads and triangles) and STL (binary and ASCII): valid files first,
+# then corrupted where a writer or a disk gets them wrong: a float or an index replaced, a byte
+# flipped, the file cut short or spliced, the header's text (counts, types, format) changed.
+
+PLY_V = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0.5, 0.5, 1)], dtype=np.float64)
+PLY_POLYS = [(0, 3, 2, 1), (0, 1, 4), (1, 2, 4), (2, 3, 4), (3, 0, 4)]
+FLOAT_SWAPS = st.sampled_from([math.nan, math.inf, -math.inf, 1e30, 3.4e38, -0.0, 1e-45, 1e16, -1e16, 0.5])
+INT_SWAPS = st.sampled_from([-1, -2, 5, 6, 255, 2 ** 31 - 1, -(2 ** 31), 1_000_000, 0])
+
+
+def binary_ply(endian: str, normals: bool):
+    """(header text, body bytes, [(offset, numpy type) of each vertex float], [(offset, type) of
+    each face index], [offset of each face's corner count])."""
+    e = endian
+    kind = "binary_little_endian" if e == "<" else "binary_big_endian"
+    props = "".join(f"property float {c}\n" for c in ("x", "y", "z") + (("nx", "ny", "nz") if normals else ()))
+    header = (f"ply\nformat {kind} 1.0\nelement vertex {len(PLY_V)}\n{props}element face {len(PLY_POLYS)}\n"
+              "property list uchar int vertex_indices\nend_header\n")
+    body, floats, ints, counts = b"", [], [], []
+    for v in PLY_V:
+        row = list(v) + ([0.0, 0.0, 1.0] if normals else [])
+        for x in row:
+            floats.append((len(body), e + "f4"))
+            body += np.array([x], dtype=e + "f4").tobytes()
+    for poly in PLY_POLYS:
+        counts.append(len(body))
+        body += bytes([len(poly)])
+        for i in poly:
+            ints.append((len(body), e + "i4"))
+            body += np.array([i], dtype=e + "i4").tobytes()
+    return header, body, floats, ints, counts
+
+
+def binary_stl():
+    """(bytes, [(offset, type) of every float]) of a binary STL of the PLY's triangles."""
+    tris = [(p[0], p[k], p[k + 1]) for p in PLY_POLYS for k in range(1, len(p) - 1)]
+    body, floats = b"\0" * 80 + np.array([len(tris)], dtype="<u4").tobytes(), []
+    for t in tris:
+        for x in [0.0, 0.0, 1.0] + [c for i in t for c in PLY_V[i]]:
+            floats.append((len(body), "<f4"))
+            body += np.array([x], dtype="<f4").tobytes()
+        body += b"\0\0"
+    return body, floats
+
+
+def ascii_stl() -> str:
+    tris = [(p[0], p[k], p[k + 1]) for p in PLY_POLYS for k in range(1, len(p) - 1)]
+    out = "solid fuzz\n"
+    for t in tris:
+        out += " facet normal 0 0 1\n  outer loop\n" + "".join(
+            f"   vertex {PLY_V[i][0]} {PLY_V[i][1]} {PLY_V[i][2]}\n" for i in t) + "  endloop\n endfacet\n"
+    return out + "endsolid fuzz\n"
+
+
+def corrupt_binary(raw: bytes, data, floats, ints=(), counts=()) -> bytes:
+    raw = bytearray(raw)
+    kind = data.draw(st.sampled_from(["float", "float", "int", "count", "byte", "truncate", "splice"]))
+    if kind == "int" and not ints or kind == "count" and not counts:
+        kind = "float"
+    for _ in range(data.draw(st.integers(1, 3))):
+        if kind == "float":
+            at, t = data.draw(st.sampled_from(floats))
+            raw[at:at + 4] = np.array([data.draw(FLOAT_SWAPS)], dtype=t).tobytes()
+        elif kind == "int":
+            at, t = data.draw(st.sampled_from(list(ints)))
+            raw[at:at + 4] = np.array([data.draw(INT_SWAPS)], dtype=t).tobytes()
+        elif kind == "count":
+            raw[data.draw(st.sampled_from(list(counts)))] = data.draw(st.sampled_from([0, 1, 2, 3, 4, 5, 200, 255]))
+        elif kind == "byte":
+            raw[data.draw(st.integers(0, len(raw) - 1))] = data.draw(st.integers(0, 255))
+    if kind == "truncate":
+        return bytes(raw[:data.draw(st.integers(0, len(raw) - 1))])
+    if kind == "splice":
+        i = data.draw(st.integers(0, len(raw)))
+        return bytes(raw[:i]) + data.draw(st.binary(min_size=1, max_size=24)) + bytes(raw[i:])
+    return bytes(raw)
+
+
+@pytest.mark.parametrize("endian", ["<", ">"])
+@pytest.mark.parametrize("normals", [False, True])
+def test_base_binary_ply_renders(capsys, tmp_path, endian, normals):
+    header, body, *_ = binary_ply(endian, normals)
+    (tmp_path / "m.ply").write_bytes(header.encode() + body)
+    assert render_outcome(capsys, tmp_path / "m.ply") == 0
+
+
+@FUZZ
+@given(st.data(), st.sampled_from(["<", ">"]), st.booleans())
+def test_fuzz_binary_ply(capsys, data, endian, normals):
+    header, body, floats, ints, counts = binary_ply(endian, normals)
+    base = len(header)
+    if data.draw(st.integers(0, 3)) == 0:
+        raw = corrupt_text(header, data) + body  # counts, types, the format line
+    else:
+        raw = corrupt_binary(header.encode() + body, data, [(o + base, t) for o, t in floats],
+                             [(o + base, t) for o, t in ints], [o + base for o in counts])
+    with tempfile.TemporaryDirectory() as d:
+        mesh = Path(d) / "m.ply"
+        mesh.write_bytes(raw)
+        render_outcome(capsys, mesh)
+
+
+def test_base_stl_renders(capsys, tmp_path):
+    (tmp_path / "b.stl").write_bytes(binary_stl()[0])
+    (tmp_path / "a.stl").write_text(ascii_stl())
+    assert render_outcome(capsys, tmp_path / "b.stl") == 0
+    assert render_outcome(capsys, tmp_path / "a.stl") == 0
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_binary_stl(capsys, data):
+    raw, floats = binary_stl()
+    if data.draw(st.integers(0, 3)) == 0:  # the triangle count: 0, fewer, more, absurd
+        raw = raw[:80] + np.array([data.draw(st.sampled_from([0, 1, 5, 9, 10, 2 ** 32 - 1]))], "<u4").tobytes() + raw[84:]
+    raw = corrupt_binary(raw, data, floats)
+    with tempfile.TemporaryDirectory() as d:
+        mesh = Path(d) / "m.stl"
+        mesh.write_bytes(raw)
+        render_outcome(capsys, mesh)
+
+
+@FUZZ
+@given(st.data())
+def test_fuzz_ascii_stl(capsys, data):
+    with tempfile.TemporaryDirectory() as d:
+        mesh = Path(d) / "m.stl"
+        mesh.write_bytes(corrupt_text(ascii_stl(), data))
+        render_outcome(capsys, mesh)
 
 
 def test_binary_garbage_meshes(capsys, tmp_path):

@@ -109,7 +109,8 @@ def read_ply(path):
             if all(c in columns for c in ("nx", "ny", "nz")):
                 N = np.column_stack([np.asarray(columns[c], dtype=np.float64) for c in ("nx", "ny", "nz")])
         elif el.name == "face" and faces is None:
-            name = next((n for n in _FACE_LISTS if n in columns), None)
+            lists = {p[0] for p in el.props if len(p) == 3}
+            name = next((n for n in _FACE_LISTS if n in lists), None)
             if name is None:
                 raise PhotometriaError("the face element has no vertex_indices list", "property list uchar int vertex_indices",
                                        file=path, line=el.line)
