@@ -99,3 +99,22 @@ def test_trimesh_log_messages_do_not_reach_the_terminal(tmp_path, capfd, monkeyp
     (part,) = load_mesh(tmp_path / "t.stl")
     assert capfd.readouterr().err == ""
     assert logging.getLogger("trimesh").level == level  # restored
+
+
+def test_more_python_mistakes_are_clear(tmp_path):
+    with pytest.raises(PhotometriaError, match=r"render\(\) needs a Scene, not str") as e:
+        photometria.render("scene.toml")
+    assert "load_scene" in e.value.expected
+    with pytest.raises(PhotometriaError, match="a scene file name is needed, not int"):
+        photometria.load_scene(123)
+    with pytest.raises(PhotometriaError, match='no option \'grund\', did you mean "ground"'):
+        photometria.load_scene(tmp_path / "s.toml", grund=True)
+
+
+def test_obj_index_zero_says_what_is_wrong(tmp_path):
+    from photometria.io.meshes import load_mesh
+    (tmp_path / "z.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n")
+    with pytest.raises(PhotometriaError) as e:
+        load_mesh(tmp_path / "z.obj")
+    assert str(e.value).endswith("z.obj:4: face index 0 is not an OBJ index "
+                                 "(indices from 1, or negative ones counting back from -1)")

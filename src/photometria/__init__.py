@@ -18,6 +18,12 @@ def load_scene(path, **options):
     """Read a scene: a ``.toml`` file (SPEC §6), a glTF file with its cameras and lights, or a bare
     mesh (``ground=True`` adds a floor). Raises PhotometriaError on bad input."""
     from .io.load import load_any
+    unknown = sorted(set(options) - {"ground", "width", "height"})
+    if unknown:
+        from .errors import did_you_mean
+        hint = did_you_mean(unknown[0], ("ground", "width", "height"))
+        raise PhotometriaError(f"load_scene() has no option {unknown[0]!r}" + (f", {hint}" if hint else ""),
+                               "ground, width or height")
     return load_any(path, **options)
 
 

@@ -187,7 +187,7 @@ def _output_path(args) -> Path:
     text = args.output if args.output is not None else f"{default_name}.png"
     out = Path(text)
     if text.strip() == "":
-        raise PhotometriaError("-o: the output file name is empty", "a file name ending in .png, .exr or .pfm")
+        raise PhotometriaError("the output file name is empty", "a file name ending in .png, .exr or .pfm", key="-o")
     if out.is_dir() or text.endswith("/"):
         raise PhotometriaError("the output is a folder", "a file name ending in .png, .exr or .pfm", file=text)
     if out.suffix.lower() not in FORMATS:

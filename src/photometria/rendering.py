@@ -30,7 +30,8 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs=(), **overrides) -
     returns the image of the finished samples.
     """
     if not isinstance(scene, Scene):
-        raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
+        raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}",
+                               "photometria.Scene(...) or photometria.load_scene(FILE)")
     settings = scene.render.with_overrides(**overrides)
     if not scene.objects and not any(isinstance(light, AreaLight) for light in scene.lights):
         # Not an error: an empty scene renders its background, as other renderers do; but a

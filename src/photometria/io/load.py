@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ..errors import PhotometriaError, warn
@@ -17,6 +18,9 @@ def load_any(path, ground=False, width=None, height=None):
     from ..demo import demo_scene
     if path is None:
         return demo_scene()
+    if not isinstance(path, (str, os.PathLike)):
+        raise PhotometriaError(f"a scene file name is needed, not {type(path).__name__}",
+                               "a file name: a str or a pathlib.Path")
     p = Path(path)
     suffix = p.suffix.lower()
     if p.is_dir():

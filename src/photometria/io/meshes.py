@@ -312,7 +312,8 @@ def _obj_index(i: int, count: int, token: str, what: str, so_far: str, path, no)
             raise PhotometriaError(f"{what} {token} is out of range ({so_far})", f"indices 1..{count} or -1..-{count}",
                                    file=path, line=no)
         return i + count
-    raise PhotometriaError(f"{what} 0", "OBJ indices start at 1", file=path, line=no)
+    raise PhotometriaError(f"{what} 0 is not an OBJ index", "indices from 1, or negative ones counting back from -1",
+                           file=path, line=no)
 
 
 def _parse_obj_slow(path: Path, text: str):
