@@ -418,6 +418,8 @@ BAD_FLAGS = [
     (["--aov", "bogus"], ["--aov: ", "bogus"]),
     (["--shadows"], ['did you mean "--no-shadows"']),
     (["--exposure"], ["--exposure: no value given"]),
+    (["--set", "lights.0.intensity=-1"], ["--set: lights.0.intensity = -1 is out of range"]),
+    (["--set", "nonsense"], ["--set: 'nonsense' is not PATH=VALUE"]),
     (["extra.toml", "more.toml"], ["unexpected argument"]),
 ]
 

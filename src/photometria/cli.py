@@ -170,6 +170,14 @@ def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
     return PhotometriaError(message, expected, key=flag)
 
 
+def _set_error(e: PhotometriaError) -> PhotometriaError:
+    """A ``--set`` error in the shape of every flag error: ``--set: PATH ...: what is wrong``."""
+    if e.file is not None:  # about a file the value names (a mesh, say): located there already
+        return e
+    what = e.message if not e.key or e.message.startswith(e.key) else f"{e.key}: {e.message}"
+    return PhotometriaError(what, e.expected, key="--set")
+
+
 def _check_flags(overrides: dict) -> None:
     """Check the flags on their own, before any file, so that a bad value names its flag."""
     from .scene import RenderSettings
@@ -206,7 +214,10 @@ def cmd_render(args) -> int:
 
     overrides = _overrides(args)
     _check_flags(overrides)
-    values = dict(parse_assignment(text) for text in args.values)
+    try:
+        values = dict(parse_assignment(text) for text in args.values)
+    except PhotometriaError as e:
+        raise _set_error(e) from None
     # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
     out = _output_path(args)
     aovs = list(check_aovs(args.aov, key="--aov"))
@@ -216,7 +227,10 @@ def cmd_render(args) -> int:
 
     scene = load_any(args.scene, ground=args.ground, width=args.width, height=args.height)
     if values:
-        scene = scene.with_values(values)
+        try:
+            scene = scene.with_values(values)
+        except PhotometriaError as e:
+            raise _set_error(e) from None
     scene = scene.with_render(**overrides)
     progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
                         enabled=not args.quiet)
