@@ -413,12 +413,12 @@ BAD_FLAGS = [
     (["--max-depth", "-1"], ["--max-depth: -1"]),
     (["--seed", "-1"], ["--seed: -1"]),
     (["--checkpoint", "0"], ["--checkpoint: 0 is out of range"]),
-    (["--renderer", "path", "--aov", "illuminance"], ["--aov: aov 'illuminance' is not produced by the path renderer"]),
+    (["--renderer", "path", "--aov", "illuminance"], ["--aov: 'illuminance' is not produced by the path renderer"]),
     (["--aov", "difuse"], ["--aov: ", 'did you mean "diffuse"']),
     (["--aov", "bogus"], ["--aov: ", "bogus"]),
     (["--shadows"], ['did you mean "--no-shadows"']),
     (["--exposure"], ["--exposure: no value given"]),
-    (["--set", "lights.0.intensity=-1"], ["--set: lights.0.intensity = -1 is out of range"]),
+    (["--set", "lights.0.intensity=-1"], ["--set lights.0.intensity = -1 is out of range"]),
     (["--set", "nonsense"], ["--set: 'nonsense' is not PATH=VALUE"]),
     (["extra.toml", "more.toml"], ["unexpected argument"]),
 ]
@@ -428,8 +428,9 @@ BAD_FLAGS = [
 def test_bad_flag(capsys, here, argv, fragments):
     last = render_error(capsys, here, *argv, says=fragments)
     if argv[0].startswith("--") and "did you mean" not in fragments[0]:
-        # One shape for every flag error: "--flag: what is wrong (what was expected)".
-        assert re.match(r"^photometria: error: --[a-z-]+: \S.* \(.+\)$", last), last
+        # One shape for every flag error: "--flag: what is wrong (what was expected)" ("--set
+        # PATH = VALUE is ..." names the path as a scene file's error names its key).
+        assert re.match(r"^photometria: error: (--[a-z-]+:|--set \S+ =) \S.* \(.+\)$", last), last
 
 
 def test_unknown_command_and_no_command(capsys, here):

@@ -101,6 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--spp", type=_int("--spp 64"), help="path tracer samples per pixel")
     r.add_argument("--max-depth", type=_int("--max-depth 8"), dest="max_depth")
     r.add_argument("--seed", type=_int("--seed 0"))
+    r.add_argument("--sample-offset", type=_int("--sample-offset 64"), dest="sample_offset",
+                   help="path tracer: render samples K .. K+spp-1 (a pass to merge)")
     r.add_argument("--samples", type=_int("--samples 4"), help="raster samples per pixel")
     r.add_argument("--no-shadows", action="store_true", dest="no_shadows")
     r.add_argument("--exposure", type=_float("--exposure -1.5"), help="EV, PNG only")
@@ -117,6 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+    from .passes import add_parser as add_merge_parser
+    add_merge_parser(sub)
     return p
 
 
@@ -146,7 +150,7 @@ def _float(example):
 
 
 _OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",
-                  "max_depth", "seed", "samples", "exposure", "tonemap", "threads")
+                  "max_depth", "seed", "sample_offset", "samples", "exposure", "tonemap", "threads")
 
 
 def _overrides(args) -> dict:
@@ -170,12 +174,13 @@ def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
     return PhotometriaError(message, expected, key=flag)
 
 
-def _set_error(e: PhotometriaError) -> PhotometriaError:
-    """A ``--set`` error in the shape of every flag error: ``--set: PATH ...: what is wrong``."""
-    if e.file is not None:  # about a file the value names (a mesh, say): located there already
-        return e
-    what = e.message if not e.key or e.message.startswith(e.key) else f"{e.key}: {e.message}"
-    return PhotometriaError(what, e.expected, key="--set")
+def _set_error(e: PhotometriaError, text) -> PhotometriaError:
+    """An error of a ``--set`` value, named by the flag and its path: "--set lights.9.intensity: ..."."""
+    if e.key and e.message.startswith(e.key):  # "lights.0.intensity = -1 is out of range"
+        e.message = f"--set {e.message}"
+    e.key = f"--set {e.key}" if e.key else "--set"
+    e.file = None  # a value set by name is not in the scene file
+    return e
 
 
 def _check_flags(overrides: dict) -> None:
@@ -214,10 +219,13 @@ def cmd_render(args) -> int:
 
     overrides = _overrides(args)
     _check_flags(overrides)
-    try:
-        values = dict(parse_assignment(text) for text in args.values)
-    except PhotometriaError as e:
-        raise _set_error(e) from None
+    values = {}
+    for text in args.values:
+        try:
+            path, value = parse_assignment(text)
+        except PhotometriaError as e:
+            raise _set_error(e, text) from None
+        values[path] = value
     # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
     out = _output_path(args)
     aovs = list(check_aovs(args.aov, key="--aov"))
@@ -230,7 +238,7 @@ def cmd_render(args) -> int:
         try:
             scene = scene.with_values(values)
         except PhotometriaError as e:
-            raise _set_error(e) from None
+            raise _set_error(e, None) from None
     scene = scene.with_render(**overrides)
     progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
                         enabled=not args.quiet)
@@ -302,6 +310,9 @@ def main(argv=None) -> int:
                                        "see photometria --help")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "merge":
+                from .passes import cmd_merge
+                return cmd_merge(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(error_line(e), file=sys.stderr)

@@ -127,9 +127,10 @@ class Renderer:
         self._rays = (cs.positions, cs.faces, rs)
         return rs
 
-    def _image(self, rgb, aovs, settings, names, lazy) -> Image:
+    def _image(self, rgb, aovs, settings, names, lazy, attributes=None) -> Image:
         out = {k: (v if k == "depth" else _saturate(v)) for k, v in aovs.items() if k in names}
-        return Image(_saturate(rgb), out, exposure=settings.exposure, tonemap=settings.tonemap, lazy=lazy)
+        return Image(_saturate(rgb), out, exposure=settings.exposure, tonemap=settings.tonemap, lazy=lazy,
+                     attributes=attributes)
 
     def render(self, aovs=(), progress=None, checkpoint=None) -> Image:
         """Render a frame of the current scene → :class:`Image`.
@@ -144,11 +145,11 @@ class Renderer:
             settings = self._scene.render
             names = check_aovs(aovs, settings.renderer)
             scene = self._scene
-            stats: dict = {}
+            stats = {}
             rgb, out = self._frame(settings, names, progress, checkpoint, stats)
-            image = self._image(rgb, out, settings, names, self._lazy(scene, settings, names))
+            image = self._image(rgb, out, settings, names, self._lazy(scene, settings, names),
+                                stats.get("attributes"))
             if settings.renderer == "path":
-                # Ctrl-C keeps the finished samples: the image says how many (and a warning does).
                 image.spp, image.interrupted = stats.get("spp", settings.spp), bool(stats.get("interrupted"))
                 if image.interrupted:
                     warn(f"render interrupted: the image holds {image.spp} of {settings.spp} samples per pixel")
@@ -159,12 +160,16 @@ class Renderer:
         if settings.renderer == "raster":
             from .raster.renderer import render_raster
             return render_raster(cs, ray_scene, threads, progress, aovs=frozenset(names), state=self._raster_state)
+        from .passes import pass_attributes, scene_hash
         from .trace.path import render_path
         wrapped = None
         if checkpoint is not None:
             seconds, callback = checkpoint
+            scene_id = scene_hash(cs)
             wrapped = (float(seconds), lambda rgb_, aovs_, spp_: callback(
-                self._image(rgb_, aovs_, settings, tuple(aovs_), None), spp_))
+                self._image(rgb_, aovs_, settings, tuple(aovs_), None,
+                            pass_attributes(cs, spp_, settings.sample_offset, scene_id)), spp_))
+        # stats["attributes"]: the EXR header of this pass (docs/passes.md)
         return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
 
     def _lazy(self, scene, settings, have):
@@ -197,10 +202,10 @@ class Renderer:
             settings, threads, cs, ray_scene = self._prepare(settings)
             from .trace.path import PathAccumulator
             if self._accumulator is None:
-                self._accumulator = PathAccumulator(cs, ray_scene, threads, sample_offset=getattr(settings, "sample_offset", 0))
+                self._accumulator = PathAccumulator(cs, ray_scene, threads, sample_offset=settings.sample_offset)
             self._accumulator.add(int(spp))
             rgb, out = self._accumulator.result()
-            return self._image(rgb, out, settings, tuple(out), None)
+            return self._image(rgb, out, settings, tuple(out), None, self._accumulator.attributes())
 
     # ----------------------------------------------------------------------------------------
     def pick(self, x: int, y: int) -> dict:
