@@ -239,6 +239,10 @@ def corpus():
                       ply_numpy(V, F, endian=endian, normals=N, colors=np.full((len(V), 4), 200)), {}, V, F, N, "f4"))
     P, polys = prism(7)
     items.append(("prism7.binary-quads-ngons.ply", ply_numpy(P, None, polys=polys), {}, P, None, None, "f4"))
+    items.append(("prism7.be-int-counts-quads-ngons.ply",
+                  ply_numpy(P, None, polys=polys, endian=">", count="i4", index="u4", coord="f8"), {}, P, None, None, "f8"))
+    items.append(("prism7.le-ushort-quads-ngons.ply",
+                  ply_numpy(P, None, polys=polys, count="u2", index="u2", normals=P), {}, P, None, P, "f4"))
     items.append(("prism7.ascii-quads-ngons.ply", ply_ascii(P, polys), {}, P, None, None, "ascii"))
     for index_type in ("u1", "u2", "u4", None):
         for glb in (True, False):

@@ -179,7 +179,39 @@ class _BinaryBody:
         rows = self._uniform(el)
         if rows is not None:
             return rows
+        if len(el.props) == 1:
+            return self._walk_one_list(el)
         return self._walk(el)
+
+    def _walk_one_list(self, el):
+        """An element that is one list (a face of any number of corners): find where each record
+        starts by hopping over the counts, then gather all the items at once."""
+        name, ctype, itype = el.props[0]
+        data, pos, csize, isize = self.data, self.pos, np.dtype(ctype).itemsize, np.dtype(itype).itemsize
+        big = "big" if self.endian == ">" else "little"
+        signed = ctype[0] == "i"
+        starts, counts, end = [], [], len(data)
+        byte_counts = csize == 1 and not signed
+        for _ in range(el.count):  # one integer read and one addition per record
+            if pos + csize > end:
+                raise self._truncated(el)
+            n = data[pos] if byte_counts else int.from_bytes(data[pos:pos + csize], big, signed=signed)
+            if n < 0:
+                raise PhotometriaError(f"a {el.name} list has {n} items", "a count >= 0", file=self.path, line=el.line)
+            starts.append(pos + csize)
+            counts.append(n)
+            pos += csize + n * isize
+        if pos > end:
+            raise self._truncated(el)
+        self.pos = pos
+        starts, counts = np.array(starts, dtype=np.int64), np.array(counts, dtype=np.int64)
+        # Item j of record r lies at starts[r] + j·isize: gather their bytes, then view them.
+        first = np.cumsum(counts) - counts
+        item_at = np.repeat(starts - first * isize, counts) + np.arange(int(counts.sum())) * isize
+        raw = np.frombuffer(data, dtype=np.uint8)
+        items = raw[item_at[:, None] + np.arange(isize)].reshape(-1).view(self.endian + itype) if len(item_at) else \
+            np.zeros(0, dtype=np.int64)
+        return {name: (counts, items)}
 
     def _uniform(self, el):
         e, pos, fields, k_of = self.endian, self.pos, [], {}
