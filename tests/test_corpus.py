@@ -241,8 +241,9 @@ def corpus():
     items.append(("prism7.binary-quads-ngons.ply", ply_numpy(P, None, polys=polys), {}, P, None, None, "f4"))
     items.append(("prism7.be-int-counts-quads-ngons.ply",
                   ply_numpy(P, None, polys=polys, endian=">", count="i4", index="u4", coord="f8"), {}, P, None, None, "f8"))
+    PN = P / np.linalg.norm(P, axis=1, keepdims=True)
     items.append(("prism7.le-ushort-quads-ngons.ply",
-                  ply_numpy(P, None, polys=polys, count="u2", index="u2", normals=P), {}, P, None, P, "f4"))
+                  ply_numpy(P, None, polys=polys, count="u2", index="u2", normals=PN), {}, P, None, PN, "f4"))
     items.append(("prism7.ascii-quads-ngons.ply", ply_ascii(P, polys), {}, P, None, None, "ascii"))
     for index_type in ("u1", "u2", "u4", None):
         for glb in (True, False):
