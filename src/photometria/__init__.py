@@ -31,10 +31,10 @@ def render(scene, **overrides):
     """Render ``scene``; returns an :class:`Image` (``.rgb``: linear radiance in nits, ``.aovs``).
 
     Keyword arguments override the scene's ``[render]`` keys (None: as the scene says); see
-    :class:`RenderSettings` for their units and ranges. ``aovs``: "all" (default) or a list of
-    AOV names to compute; ``progress(stage, fraction)`` reports how far it is; ``checkpoint =
-    (seconds, callback(image, spp_done))`` saves a path-traced render as it goes. An unknown
-    keyword is a PhotometriaError with a did-you-mean.
+    :class:`RenderSettings` for their units and ranges. ``aovs``: names of AOVs to compute with
+    the image (any other is computed when ``Image.aovs[NAME]`` is first read); ``progress(stage,
+    fraction)`` reports how far it is; ``checkpoint = (seconds, callback(image, spp_done))`` saves
+    a path-traced render as it goes. An unknown keyword is a PhotometriaError with a did-you-mean.
     """
     from .rendering import render as _render
     return _render(scene, **overrides)
@@ -47,7 +47,7 @@ def _render_signature():
     from dataclasses import fields
     P = inspect.Parameter
     params = [P("scene", P.POSITIONAL_OR_KEYWORD),
-              P("aovs", P.KEYWORD_ONLY, default="all"), P("progress", P.KEYWORD_ONLY, default=None),
+              P("aovs", P.KEYWORD_ONLY, default=()), P("progress", P.KEYWORD_ONLY, default=None),
               P("checkpoint", P.KEYWORD_ONLY, default=None)]
     taken = {p.name for p in params}
     params += [P(f.name, P.KEYWORD_ONLY, default=None) for f in fields(RenderSettings) if f.name not in taken]

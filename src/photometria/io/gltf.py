@@ -56,7 +56,8 @@ glTF has no ambient light; a file with lights gets none.
   PNG or JPEG, sRGB-decoded; its sampler's ``wrapS``/``wrapT``; ``TEXCOORD_0``, v = 0 at the top
   of the image) → ``kd_texture``, multiplying ``kd`` (so ``baseColorFactor`` scales it; for a
   metal it is b·(1 − m)·texture; ``ks`` is untextured). Another ``texCoord`` than 0 or an image in
-  another format draws untextured (a warning); a missing or unreadable image file is an error. Other textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
+  another format draws untextured (a warning); a missing or unreadable image file is an error.
+  Other textures, vertex colours, alpha, skins and morph targets are ignored (with a warning). A
   primitive without a material gets photometria's default material. A primitive without
   ``NORMAL`` is shaded with face normals in a glTF scene, as glTF requires flat normals then.
 

@@ -13,9 +13,10 @@ as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a mil
 anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
 a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
 made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
-different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY is read by :mod:`photometria.io.ply` (any encoding, any
-polygon sizes, its own ``nx ny nz`` normals); STL goes through trimesh with ``process=False``,
-and its triangles' corners are welded where they are equal. glTF and GLB are read by :mod:`photometria.io.gltf` (node
+different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY is read by
+:mod:`photometria.io.ply` (any encoding, any polygon sizes, its own ``nx ny nz`` normals); STL
+goes through trimesh with ``process=False``, and its triangles' corners are welded where they are
+equal. glTF and GLB are read by :mod:`photometria.io.gltf` (node
 transforms, the scene's nodes, per-primitive materials), which trimesh gets wrong in places.
 
 Material mapping (into :class:`photometria.scene.Material`):
@@ -26,8 +27,7 @@ Material mapping (into :class:`photometria.scene.Material`):
   Material's defaults. ``map_Kd file`` (relative to the MTL file; options such as ``-s``/``-o``
   are ignored with a warning) → ``kd_texture``, which multiplies ``Kd`` (``Kd`` defaults to 1
   then); the faces' ``vt`` become the part's ``uvs`` (repeat wrapping, v = 0 at the bottom of the
-  image). A missing or unreadable texture file is an error. Other
-  texture maps are ignored (with a warning).
+  image). A missing or unreadable texture file is an error. Other texture maps are ignored (with a warning).
 - glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
   material; with ``metallicFactor`` or ``roughnessFactor``, a "blinn-phong" approximation;
   ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits). The mapping is
