@@ -3,7 +3,6 @@
 import base64
 import json
 import math
-import os
 import struct
 import warnings
 from pathlib import Path
@@ -15,14 +14,9 @@ from photometria import PhotometriaError, PhotometriaWarning
 from photometria.geometry.normals import face_normals
 from photometria.io.meshes import MeshPart, clean_mesh, load_mesh, parse_mtl
 
-ASSETS = Path(os.environ.get("PHOTOMETRIA_ASSETS", Path(__file__).resolve().parents[2] / "shared" / "assets"))
+from assets import asset
 
 
-def asset(rel):
-    p = ASSETS / rel
-    if not p.exists():
-        pytest.skip(f"asset {rel} not available (set PHOTOMETRIA_ASSETS)")
-    return p
 
 
 def write(tmp_path, name, text):
@@ -244,7 +238,7 @@ def test_missing_unknown_and_unreadable_files(tmp_path):
     with pytest.raises(PhotometriaError, match="cannot read vertex") as e:
         load_mesh(write(tmp_path, "bad.obj", "v 0 0 zero\n"))
     assert e.value.line == 1
-    with pytest.raises(PhotometriaError, match="cannot read") as e:
+    with pytest.raises(PhotometriaError, match="no end_header") as e:
         load_mesh(write(tmp_path, "bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nbroken\n"))
     assert e.value.file.endswith("bad.ply")
     with pytest.raises(PhotometriaError, match="invalid glTF JSON") as e:

@@ -18,13 +18,43 @@ def load_scene(path, **options):
     """Read a scene: a ``.toml`` file (SPEC §6), a glTF file with its cameras and lights, or a bare
     mesh (``ground=True`` adds a floor). Raises PhotometriaError on bad input."""
     from .io.load import load_any
+    unknown = sorted(set(options) - {"ground", "width", "height"})
+    if unknown:
+        from .errors import did_you_mean
+        hint = did_you_mean(unknown[0], ("ground", "width", "height"))
+        raise PhotometriaError(f"load_scene() has no option {unknown[0]!r}" + (f", {hint}" if hint else ""),
+                               "ground, width or height")
     return load_any(path, **options)
 
 
 def render(scene, **overrides):
-    """Render ``scene`` with ``[render]`` keys overridden by keyword; returns an :class:`Image`."""
+    """Render ``scene``; returns an :class:`Image` (``.rgb``: linear radiance in nits, ``.aovs``).
+
+    Keyword arguments override the scene's ``[render]`` keys (None: as the scene says); see
+    :class:`RenderSettings` for their units and ranges. ``aovs``: names of AOVs to compute with
+    the image (any other is computed when ``Image.aovs[NAME]`` is first read); ``progress(stage,
+    fraction)`` reports how far it is; ``checkpoint = (seconds, callback(image, spp_done))`` saves
+    a path-traced render as it goes. An unknown keyword is a PhotometriaError with a did-you-mean.
+    """
     from .rendering import render as _render
     return _render(scene, **overrides)
+
+
+def _render_signature():
+    """``render``'s signature with every ``[render]`` key by name, so that ``help()`` and editors
+    show them (the function itself takes ``**overrides`` and checks them)."""
+    import inspect
+    from dataclasses import fields
+    P = inspect.Parameter
+    params = [P("scene", P.POSITIONAL_OR_KEYWORD),
+              P("aovs", P.KEYWORD_ONLY, default=()), P("progress", P.KEYWORD_ONLY, default=None),
+              P("checkpoint", P.KEYWORD_ONLY, default=None)]
+    taken = {p.name for p in params}
+    params += [P(f.name, P.KEYWORD_ONLY, default=None) for f in fields(RenderSettings) if f.name not in taken]
+    return inspect.Signature(params)
+
+
+render.__signature__ = _render_signature()
 
 
 def __getattr__(name):

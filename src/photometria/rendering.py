@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import threading
 
-from .errors import PhotometriaError
+from .errors import PhotometriaError, warn
 from .image import Image
-from .scene import Scene
+from .scene import AreaLight, Scene
 from .session import Renderer, thread_count
 
 __all__ = ["render", "thread_count"]
@@ -30,8 +30,14 @@ def render(scene: Scene, progress=None, checkpoint=None, aovs=(), **overrides) -
     returns the image of the finished samples.
     """
     if not isinstance(scene, Scene):
-        raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
+        raise PhotometriaError(f"render() needs a Scene, not {type(scene).__name__}",
+                               "photometria.Scene(...) or photometria.load_scene(FILE)")
     settings = scene.render.with_overrides(**overrides)
+    if not scene.objects and not any(isinstance(light, AreaLight) for light in scene.lights):
+        # Not an error: an empty scene renders its background, as other renderers do; but a
+        # black image and no word is a puzzle (docs/errors.md).
+        warn((f"{scene.source}: " if scene.source else "") + "the scene has no objects; "
+             "the image shows only the background")
     held = getattr(_last, "session", None)
     if held is None or held[0] is not scene:
         held = (scene, Renderer(scene))
