@@ -57,7 +57,7 @@ def _argparse_error(parser, message: str) -> PhotometriaError:
         if flag == "command":
             c = re.match(r"invalid choice: '([^']*)'", rest)
             if c:
-                hint = did_you_mean(c.group(1), ("render", "info"))
+                hint = did_you_mean(c.group(1), ("render", "info", "figures"))
                 return PhotometriaError(f"unknown command {c.group(1)!r}" + (f", {hint}" if hint else ""),
                                         "render, info or --version")
         if rest.startswith(flag + " "):
@@ -103,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+
+    from .figures.command import add_parser as add_figures_parser
+    add_figures_parser(sub)
     return p
 
 
@@ -257,6 +260,9 @@ def main(argv=None) -> int:
                 raise PhotometriaError("no command given", "render [SCENE], info [SCENE] or --version")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "figures":
+                from .figures.command import run as cmd_figures
+                return cmd_figures(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(f"photometria: error: {e}", file=sys.stderr)
