@@ -291,3 +291,19 @@ def test_missing_matplotlib_names_the_extra(tmp_path, monkeypatch, capsys):
     assert err == ("photometria: error: the figures need matplotlib, which is not installed "
                    "(pip install 'photometria[figures]')")
     assert not (tmp_path / "out").exists()
+
+
+def test_the_docs_figures_are_current(figs):
+    """docs/figures/ holds the output of `photometria figures`: its CSVs must be what the figures
+    measure now (regenerate with `photometria figures -o docs/figures` when a figure changes).
+    1e-4 relative allows for float32 rounding that may differ between CPUs."""
+    from pathlib import Path
+    folder, data = figs
+    docs = Path(__file__).resolve().parents[1] / "docs" / "figures"
+    for name in data:
+        header, rows = read_csv(docs, name)
+        fresh_header, fresh = read_csv(folder, name)
+        assert header == fresh_header and len(rows) == len(fresh), name
+        for old, new in zip(rows, fresh):
+            assert old[0] == new[0], name
+            assert [float(x) for x in old[1:]] == pytest.approx([float(x) for x in new[1:]], rel=1e-4), name
