@@ -72,6 +72,37 @@ def test_every_figure_is_written_with_its_csv_and_the_gallery(figs):
     assert not list(folder.glob(".*.tmp")), "a temporary file was left behind"
 
 
+def test_gallery_is_html_whose_every_link_resolves(figs):
+    from html.parser import HTMLParser
+    folder, _ = figs
+
+    class Links(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.targets, self.ids, self.open = [], set(), []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            self.targets += [a[k] for k in ("src", "href") if k in a]
+            if "id" in a:
+                self.ids.add(a["id"])
+            if tag not in ("img", "meta"):
+                self.open.append(tag)
+
+        def handle_endtag(self, tag):
+            assert self.open and self.open.pop() == tag, f"</{tag}> does not close the last open tag"
+
+    parser = Links()
+    parser.feed((folder / "index.html").read_text(encoding="utf-8"))
+    assert parser.open == [], "unclosed tags"
+    assert len(parser.targets) == 3 * len(FIGURES)      # the image, the CSV and the section's own anchor
+    for target in parser.targets:
+        if target.startswith("#"):
+            assert target[1:] in parser.ids, target
+        else:
+            assert (folder / target).is_file(), target
+
+
 def test_csv_holds_exactly_the_measured_numbers(figs):
     folder, data = figs
     for name, d in data.items():
