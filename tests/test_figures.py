@@ -313,6 +313,22 @@ def test_output_that_is_a_file_is_an_error(tmp_path, capsys):
     assert target.read_text() == "not a folder"
 
 
+def test_unwritable_folder_is_refused_before_any_render(tmp_path, monkeypatch, capsys):
+    import os
+    from photometria.figures import laws
+    target = tmp_path / "ro"
+    target.mkdir()
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode: False if str(p) == str(target) else real_access(p, mode))
+    monkeypatch.setattr(laws, "lambert_sum", lambda: pytest.fail("rendered before checking the folder"))
+    monkeypatch.setitem(FIGURES, "lambert-sum", FIGURES["lambert-sum"].__class__(
+        "lambert-sum", laws.lambert_sum, laws.plot_lambert_sum, FIGURES["lambert-sum"].caption))
+    assert main(["figures", "-o", str(target), "--only", "lambert-sum"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"photometria: error: {target}: cannot write figures: the folder is not writable (a writable folder)")
+    assert list(target.iterdir()) == []
+
+
 def test_missing_matplotlib_names_the_extra(tmp_path, monkeypatch, capsys):
     for mod in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
         monkeypatch.delitem(sys.modules, mod)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import html
 import io
+import os
 from pathlib import Path
 
 from ..errors import PhotometriaError
@@ -51,6 +52,10 @@ def _prepare(folder: Path) -> None:
     except OSError as err:
         raise PhotometriaError(f"cannot create the folder: {err.strerror or err}", "a writable place",
                                file=folder) from None
+    # Refused before the first render rather than after it (the writes would fail anyway).
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise PhotometriaError("cannot write figures: the folder is not writable", "a writable folder",
+                               file=folder)
 
 
 def write_all(folder, names=None, progress=None) -> dict:
