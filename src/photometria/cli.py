@@ -121,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
     from .passes import add_parser as add_merge_parser
     add_merge_parser(sub)
+    from .figures.command import add_parser as add_figures_parser
+    add_figures_parser(sub)
     return p
 
 
@@ -313,6 +315,9 @@ def main(argv=None) -> int:
             if args.command == "merge":
                 from .passes import cmd_merge
                 return cmd_merge(args)
+            if args.command == "figures":
+                from .figures.command import run as cmd_figures
+                return cmd_figures(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(error_line(e), file=sys.stderr)
