@@ -103,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+
+    from .viewer.command import add_parser as add_view_parser
+    add_view_parser(sub)
     return p
 
 
@@ -257,6 +260,9 @@ def main(argv=None) -> int:
                 raise PhotometriaError("no command given", "render [SCENE], info [SCENE] or --version")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "view":
+                from .viewer.command import cmd_view
+                return cmd_view(args)
             return cmd_info(args)
         except PhotometriaError as e:
             print(f"photometria: error: {e}", file=sys.stderr)
