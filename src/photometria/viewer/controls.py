@@ -49,7 +49,7 @@ COLOR_KEYS = frozenset({"color", "kd", "ka", "ks", "emission", "background"})
 UNIT_VECTOR_KEYS = frozenset({"direction", "up", "normal"})
 POINT_KEYS = frozenset({"position", "look_at", "center", "translate", "u", "v"})
 
-# key -> (lo, hi, scale, integer) of its slider.
+# key (or whole path) -> (lo, hi, scale, integer) of its slider.
 NUMBERS = {
     "p": (0.0, 1000.0, "log", False),            # the Phong exponent: 1, 10, 100 equally spaced
     "fov": (1.0, 150.0, "linear", False),
@@ -63,8 +63,8 @@ NUMBERS = {
     "seed": (0, 1000, "linear", True),
     "exposure": (-8.0, 8.0, "linear", False),
     "area_samples": (1, 256, "log", True),
-    "width": (16, 1920, "linear", True),
-    "height": (16, 1080, "linear", True),
+    "render.width": (16, 1920, "linear", True),
+    "render.height": (16, 1080, "linear", True),
     "segments": (3, 256, "log", True),
     "roughness": (0.0, 90.0, "linear", False),
 }
@@ -101,9 +101,9 @@ def _nice_above(x: float) -> float:
 
 
 def _number(key: str, path: str, value) -> dict:
-    if key in NUMBERS:
-        lo, hi, scale, integer = NUMBERS[key]
-        hi = max(hi, value) if isinstance(value, (int, float)) else hi
+    if path in NUMBERS or key in NUMBERS:
+        lo, hi, scale, integer = NUMBERS[path] if path in NUMBERS else NUMBERS[key]
+        lo, hi = min(lo, value), max(hi, value)
     elif key == "intensity":
         # Candela, lux or nits: a scene's values span decades, so a log slider up to 10× today's.
         lo, hi, scale, integer = 0.0, _nice_above(10 * _magnitude(value) or 1.0), "log", False

@@ -107,6 +107,8 @@ class Engine:
         self._pass_spp = {}          # side -> spp of its next path-traced pass
         self._last_frames = {}       # side -> packed frame, for pages that connect later
         self._timings = {}           # side -> (seconds, spp) of its last render
+        self._halted = False         # a frame failed: wait for new input
+        self._done_at_once = set()   # path-traced sides rendered whole (no progressive passes)
         self._applied_seq = 0
         self._frame_id = 0
         self._notes_sent = set()
@@ -217,11 +219,15 @@ class Engine:
                 if self._stop:
                     return
                 job, self._inbox = self._inbox, _Inbox()
+            self._halted = False
             try:
                 self._handle(job)
             except Exception as e:  # noqa: BLE001
                 self._report(e)
+                # Render nothing more until the page sends something new: the same failure again
+                # and again would only flood it.
                 self._stale.clear()
+                self._halted = True
 
     def _report(self, e: Exception):
         if isinstance(e, PhotometriaError):
@@ -237,7 +243,8 @@ class Engine:
 
     def _progressive(self, side) -> bool:
         r = self.sides[side]
-        return r.settings.renderer == "path" and r.spp_done < r.settings.spp
+        return (r.settings.renderer == "path" and r.spp_done < r.settings.spp and not self._halted
+                and side not in self._done_at_once)
 
     def _load(self, scene, preset=None):
         """Show ``scene`` (dropping any compare view)."""
@@ -393,6 +400,8 @@ class Engine:
         for side in [s for s in SIDES if s in self.sides]:
             r = self.sides[side]
             path = r.settings.renderer == "path"
+            if side in self._stale:
+                self._done_at_once.discard(side)
             if side in self._stale or (path and self._progressive(side)):
                 self._images[side] = self._render_side(side, r, mode)
                 rendered.append(side)
@@ -434,7 +443,16 @@ class Engine:
             if side in self._stale:
                 self._pass_spp[side] = 1
             spp = max(1, min(self._pass_spp.get(side, 1), settings.spp - r.spp_done))
-            image = r.render_pass(spp=spp)
+            try:
+                image = r.render_pass(spp=spp)
+            except ImportError:
+                # A photometria without progressive passes: the whole render at once.
+                self._note("no-passes", "this photometria has no progressive path tracing: "
+                                        "the path tracer renders all its samples at once")
+                image = r.render()
+                self._done_at_once.add(side)
+                self._timings[side] = (time.perf_counter() - t0, settings.spp)
+                return image, None
             elapsed = time.perf_counter() - t0
             # Passes of about a quarter second: short enough to restart quickly, long enough not
             # to spend the time on sending frames.

@@ -242,6 +242,9 @@
     }
     $("format").value = msg.format;
     state.sides = {};
+    if (msg.preset !== state.preset || !state.compareKey || state.compareKey !== JSON.stringify(msg.compare)) clearPick();
+    state.preset = msg.preset;
+    state.compareKey = JSON.stringify(msg.compare);
     syncView();
   }
 
@@ -315,6 +318,7 @@
       mid.appendChild(b);
       entry.checkbox = b;
     }
+    if (entry.select || entry.checkbox) typed.hidden = true;  // the menu or box says it all
     el.appendChild(typed);
     state.controls.set(c.path, entry);
     setControl(entry, c.value, true);
@@ -508,6 +512,7 @@
     if (!ov || !ov.origin) return;
     const [x0, y0] = ov.origin;
     for (const a of ov.arrows) {
+      if (Math.hypot(a.to[0] - x0, a.to[1] - y0) < 3) continue;  // along the line of sight (v always is)
       const col = COLORS[a.name] || "#fff";
       const g = svg("g", { "data-vector": a.light === null ? a.name : `${a.name}${a.light}` }, o);
       svg("line", { x1: x0, y1: y0, x2: a.to[0], y2: a.to[1], stroke: col, "stroke-width": 2, "marker-end": `url(#arrow-${a.name})` }, g);
@@ -524,6 +529,58 @@
     if (key !== undefined) { td.dataset.key = key; td.dataset.value = JSON.stringify(value); }
     tr.appendChild(td);
     return td;
+  }
+
+  function clearPick() {
+    $("overlay").textContent = "";
+    const box = $("explain");
+    for (const k of ["x", "y", "side", "pick"]) delete box.dataset[k];
+    box.textContent = "";
+    const p = document.createElement("p");
+    p.className = "hint";
+    p.textContent = "Click the image to explain a pixel: n, v, and per light l, r, h, n·l, E and each term.";
+    box.appendChild(p);
+  }
+
+  // The lecture's figure for this pixel: the surface as a line, n up, and every vector projected
+  // onto the plane of n and v (the part of l, r, h out of that plane is not drawn).
+  function lectureFigure(p) {
+    const W = 300, H = 170, cx = 150, cy = 140, R = 110;
+    const fig = svg("svg", { id: "explain-figure", viewBox: `0 0 ${W} ${H}`, width: W, height: H, role: "img" });
+    const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    const n = p.n, v = p.v;
+    let t = v.map((x, i) => x - dot(v, n) * n[i]);
+    let tl = Math.hypot(...t);
+    if (tl < 1e-6 && p.lights && p.lights.length) {
+      const l = p.lights[0].l;
+      t = l.map((x, i) => x - dot(l, n) * n[i]); tl = Math.hypot(...t);
+    }
+    if (tl < 1e-6) t = [1, 0, 0], tl = 1;
+    t = t.map((x) => x / tl);
+    const defs = svg("defs", {}, fig);
+    for (const [name, col] of Object.entries(COLORS)) {
+      const m = svg("marker", { id: "fig-arrow-" + name, viewBox: "0 0 10 10", refX: 9, refY: 5, markerWidth: 6, markerHeight: 6, orient: "auto-start-reverse" }, defs);
+      svg("path", { d: "M0,0 L10,5 L0,10 z", fill: col }, m);
+    }
+    svg("line", { x1: 20, y1: cy, x2: W - 20, y2: cy, stroke: "#9aa0a6", "stroke-width": 2 }, fig);
+    const arrow = (name, vec, label) => {
+      const x = dot(vec, t), y = dot(vec, n);
+      const col = COLORS[name];
+      svg("line", { x1: cx, y1: cy, x2: cx + R * x, y2: cy - R * y, stroke: col, "stroke-width": 2, "marker-end": `url(#fig-arrow-${name})` }, fig);
+      const tx = svg("text", { x: cx + (R + 8) * x - 4, y: cy - (R + 8) * y + 4, fill: col, "font-size": 12 }, fig);
+      tx.textContent = label;
+    };
+    arrow("n", n, "n");
+    arrow("v", v, "v");
+    (p.lights || []).forEach((li, i) => {
+      if (li.n_dot_l <= 0) return;  // below the horizon: no contribution, not drawn
+      arrow("l", li.l, "l" + subscript(i));
+      arrow("r", li.r, "r" + subscript(i));
+      arrow("h", li.h, "h" + subscript(i));
+    });
+    const cap = svg("text", { x: 8, y: 14, fill: "#9aa0a6", "font-size": 11 }, fig);
+    cap.textContent = "in the plane of n and v (lights below the horizon left out)";
+    return fig;
   }
 
   function showPick(msg) {
@@ -590,6 +647,7 @@
       sum.textContent = "L = ka·ca + Σ (diffuse + specular): the radiance of this pixel, to within 1e-5 of the image.";
       box.appendChild(sum);
     }
+    box.appendChild(lectureFigure(p));
     drawOverlay(msg);
   }
 
