@@ -67,6 +67,6 @@ def check_aovs(names, renderer: str | None = None, key: str = "aovs") -> tuple:
             raise PhotometriaError(f"unknown aov {name!r}" + (f", {hint}" if hint else ""),
                                    "one of " + ", ".join(AOV_NAMES), key=key)
         if renderer is not None and renderer not in AOVS[name].renderers:
-            raise PhotometriaError(f"aov {name!r} is not produced by the {renderer} renderer",
+            raise PhotometriaError(f"{name!r} is not produced by the {renderer} renderer",
                                    "one of " + ", ".join(aovs_of(renderer)), key=key)
     return names
