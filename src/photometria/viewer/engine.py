@@ -412,7 +412,7 @@ class Engine:
             ia, ib = self._images.get("a"), self._images.get("b")
             if ia is not None and ib is not None and ia[0].rgb.shape == ib[0].rgb.shape:
                 u8, legend = fr.difference(ia[0].rgb, ib[0].rgb)
-                self._send("d", u8, legend, self.sides["b"] if "b" in rendered else self.sides["a"])
+                self._send("d", u8, legend, self.sides["b"] if "b" in rendered else self.sides["a"], 0.0)
                 return
             mode = "image"
         top = self.view["top"]
@@ -427,6 +427,7 @@ class Engine:
         sides = list(self.sides) if mode == "falsecolor" else rendered
         for side in sides:
             image, lux = self._images[side]
+            t0 = time.perf_counter()
             if mode == "falsecolor" and lux is not None:
                 u8, legend = fr.falsecolor(lux, top=top, scale=self.view["scale"])
             else:
@@ -434,7 +435,7 @@ class Engine:
                     self._note("path-falsecolor", "the false-colour view shows the raster renderer's illuminance "
                                                   "AOV; the path tracer has none, so its side shows the image")
                 u8, legend = image.to_uint8(), None
-            self._send(side, u8, legend, self.sides[side])
+            self._send(side, u8, legend, self.sides[side], time.perf_counter() - t0)
 
     def _render_side(self, side, r, mode):
         settings = r.settings
@@ -467,7 +468,7 @@ class Engine:
         self._timings[side] = (time.perf_counter() - t0, None)
         return image, (image.aovs["illuminance"] if aovs else None)
 
-    def _send(self, side, u8, legend, r):
+    def _send(self, side, u8, legend, r, tonemap_seconds):
         self._frame_id += 1
         h, w = u8.shape[:2]
         elapsed, spp = self._timings.get(side if side in SIDES else "b", (0.0, None))
@@ -475,7 +476,11 @@ class Engine:
                   "frame": self._frame_id, "renderer": r.settings.renderer, "render_ms": round(1000 * elapsed, 2),
                   "spp": spp, "spp_target": r.settings.spp if r.settings.renderer == "path" else None,
                   "legend": jsonable(legend) if legend else None}
-        frame = fr.pack_frame(header, fr.encode_pixels(np.ascontiguousarray(u8), self.format))
+        t0 = time.perf_counter()
+        pixels = fr.encode_pixels(np.ascontiguousarray(u8), self.format)
+        header["encode_ms"] = round(1000 * (time.perf_counter() - t0), 2)
+        header["tonemap_ms"] = round(1000 * tonemap_seconds, 2)
+        frame = fr.pack_frame(header, pixels)
         self._last_frames[side] = frame
         self.publish(frame)
 

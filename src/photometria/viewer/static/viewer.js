@@ -16,7 +16,7 @@
     legend: null,
   };
   // What tests and the bench read: frames drawn, and per frame the delay from the input it shows.
-  const stats = { frames: 0, drawn: 0, latencies: [], lastSeq: 0, lastFrame: null, times: [] };
+  const stats = { frames: 0, drawn: 0, latencies: [], lastSeq: 0, lastFrame: null, times: [], headers: [] };
   window.photometriaViewer = { stats, state, send };
 
   // ---- the connection ---------------------------------------------------------------------
@@ -108,6 +108,8 @@
     stats.times.push(now);
     if (stats.times.length > 240) stats.times.shift();
     stats.lastFrame = a.header;
+    stats.headers.push(...shown);
+    if (stats.headers.length > 480) stats.headers.splice(0, stats.headers.length - 480);
     canvas.dataset.frame = String(Math.max(...shown.map((s) => s.frame)));
     canvas.dataset.seq = String(seq);
     if (shown.length === 2 || diff) canvas.dataset.compare = "1"; else delete canvas.dataset.compare;
@@ -318,7 +320,7 @@
       mid.appendChild(b);
       entry.checkbox = b;
     }
-    if (entry.select || entry.checkbox) typed.hidden = true;  // the menu or box says it all
+    if ((entry.select || entry.checkbox) && !c.typed) typed.hidden = true;  // the menu or box says it all
     el.appendChild(typed);
     state.controls.set(c.path, entry);
     setControl(entry, c.value, true);
