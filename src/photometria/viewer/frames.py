@@ -30,8 +30,9 @@ FALSECOLOR_STOPS = ((0.0, (20, 0, 80)), (0.2, (40, 70, 230)), (0.4, (0, 190, 210
 # Signed differences: blue where the right side is brighter, black where equal, red where the left is.
 DIFFERENCE_STOPS = ((0.0, (60, 140, 255)), (0.5, (0, 0, 0)), (1.0, (255, 70, 50)))
 
-# Rec. 709 / sRGB luminance weights of linear RGB: a white light (color = [1, 1, 1]) has Y equal
-# to each channel, so Y of the RGB illuminance AOV is the illuminance in lux.
+# Rec. 709 / sRGB luminance weights of linear RGB, as color.luminance has them for one triple: a
+# white light (color = [1, 1, 1]) has Y equal to each channel, so Y of the RGB illuminance AOV is
+# the illuminance in lux.
 _Y = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
 
 
