@@ -261,6 +261,12 @@ def test_a_click_explains_the_pixel_with_picks_values(fresh):
     assert fresh.locator('#overlay [data-vector="n"]').count() == 1
     assert fresh.locator('#overlay [data-vector="l0"]').count() == 1
     assert fresh.locator("#explain-figure line").count() >= 5
+    # The explanation follows the scene: twice the intensity, twice E, once the input pauses.
+    type_value(fresh, "lights.0.intensity", "8")
+    fresh.wait_for_function(f"JSON.parse(document.getElementById('explain').dataset.pick || '{{}}').lights"
+                            f"?.[0].E[0] > {1.5 * light['E'][0]}", timeout=TIMEOUT)
+    again = json.loads(fresh.get_attribute("#explain", "data-pick"))
+    assert again["lights"][0]["E"] == pytest.approx(2 * np.array(light["E"]), rel=1e-6)
 
 
 def test_bad_values_get_a_message_and_the_server_goes_on(fresh):
@@ -384,3 +390,21 @@ def test_the_token_and_the_origin_are_checked_in_the_browser(server, browser):
         assert result == "refused"
     finally:
         p.close()
+
+
+def test_png_and_jpeg_frames_are_decoded_too(fresh):
+    expected = pm.Renderer(scene()).render().to_uint8()
+    try:
+        for fmt in ("png", "jpeg"):
+            fresh.select_option("#format", fmt)
+            seq = current_seq(fresh)
+            fresh.wait_for_function(f"Number(document.getElementById('view').dataset.seq) >= {seq}"
+                                    f" && window.photometriaViewer.stats.lastFrame.format === '{fmt}'", timeout=TIMEOUT)
+            shown = canvas_pixels(fresh).astype(int)
+            if fmt == "png":  # lossless
+                assert (shown == expected).all()
+            else:  # JPEG at quality 90: close, not equal
+                assert np.abs(shown - expected).mean() < 3
+    finally:
+        fresh.select_option("#format", "rgba")
+        wait_seq(fresh, current_seq(fresh))

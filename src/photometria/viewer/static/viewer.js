@@ -40,7 +40,7 @@
   function onText(msg) {
     switch (msg.type) {
       case "scene": buildScene(msg); break;
-      case "values": for (const [p, v] of Object.entries(msg.values)) updateControl(p, v); break;
+      case "values": for (const [p, v] of Object.entries(msg.values)) updateControl(p, v); refreshPick(); break;
       case "error": showMessage(msg.message, msg.path); break;
       case "note": $("note").textContent = msg.message; break;
       case "status": setStatus(msg.text); break;
@@ -533,7 +533,21 @@
     return td;
   }
 
+  // The explained pixel follows the scene: when values change (a light moved, the camera
+  // turned), it is explained again once the input has paused.
+  let pickTimer = null;
+  function refreshPick() {
+    if (!state.pick) return;
+    clearTimeout(pickTimer);
+    pickTimer = setTimeout(() => {
+      const p = state.pick;
+      if (p) send({ type: "pick", x: p.x, y: p.y, side: p.side }, false);
+    }, 250);
+  }
+
   function clearPick() {
+    state.pick = null;
+    clearTimeout(pickTimer);
     $("overlay").textContent = "";
     const box = $("explain");
     for (const k of ["x", "y", "side", "pick"]) delete box.dataset[k];
