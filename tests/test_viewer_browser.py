@@ -366,7 +366,8 @@ def test_presets_set_up_their_concepts(fresh):
     fresh.wait_for_function("document.getElementById('legend').dataset.kind === 'falsecolor'"
                             " && document.getElementById('view').dataset.compare === '1'", timeout=TIMEOUT)
     assert "quarter" in fresh.text_content("#preset-text")
-    assert "lights.0.position = [0, 2, 0]" in fresh.text_content("#label-b")
+    assert fresh.text_content("#label-b") == "[0, 2, 0]"
+    assert fresh.get_attribute("#label-b", "title") == "lights.0.position = [0, 2, 0]"
     fresh.select_option("#preset", "shading-modes")
     fresh.wait_for_function("document.getElementById('view').width === 640 && "
                             "document.querySelectorAll('[data-param=\"objects.3.shading\"]').length === 1",

@@ -85,7 +85,11 @@
     const a = state.sides[diff ? "d" : "a"];
     if (!a) return;
     const w = a.header.w, h = a.header.h;
-    if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; layoutOverlay(w, h); }
+    if (canvas.width !== w || canvas.height !== h) {
+      canvas.width = w; canvas.height = h; layoutOverlay(w, h);
+      // A small image is shown at least 640 pixels wide (each pixel a block), a large one fits the page.
+      canvas.style.width = `${Math.max(w, 640)}px`;
+    }
     ctx.drawImage(a.canvas, 0, 0);
     let shown = [a.header];
     const b = state.sides.b;
@@ -369,7 +373,7 @@
     for (const s of ["a", "b"]) {
       const l = $("label-" + s);
       l.hidden = !split;
-      if (split) l.textContent = `${state.compare.path} = ${typedText(state.compare[s])}`;
+      if (split) { l.textContent = typedText(state.compare[s]); l.title = `${state.compare.path} = ${l.textContent}`; }
     }
     if (split && state.view.mode === "difference") {
       $("label-a").textContent = `${typedText(state.compare.a)} − ${typedText(state.compare.b)}`;
@@ -558,20 +562,21 @@
     box.appendChild(p);
   }
 
-  // The lecture's figure for this pixel: the surface as a line, n up, and every vector projected
-  // onto the plane of n and v (the part of l, r, h out of that plane is not drawn).
+  // The lecture's figure for this pixel: the surface as a line, n up, in the plane of n and the
+  // first light's l (where l and r lie, mirror images about n); v and h are drawn as projected
+  // onto that plane, so shorter where they leave it.
   function lectureFigure(p) {
-    const W = 300, H = 170, cx = 150, cy = 140, R = 110;
+    const W = 360, H = 180, cx = 180, cy = 150, R = 115;
     const fig = svg("svg", { id: "explain-figure", viewBox: `0 0 ${W} ${H}`, width: W, height: H, role: "img" });
     const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     const n = p.n, v = p.v;
-    let t = v.map((x, i) => x - dot(v, n) * n[i]);
+    const lit = (p.lights || []).find((li) => li.n_dot_l > 0);
+    let first = lit ? lit.l : v;
+    // l on the left of n, as the lecture draws it: the tangent axis points away from l.
+    let t = first.map((x, i) => -(x - dot(first, n) * n[i]));
     let tl = Math.hypot(...t);
-    if (tl < 1e-6 && p.lights && p.lights.length) {
-      const l = p.lights[0].l;
-      t = l.map((x, i) => x - dot(l, n) * n[i]); tl = Math.hypot(...t);
-    }
-    if (tl < 1e-6) t = [1, 0, 0], tl = 1;
+    if (tl < 1e-6) { first = v; t = v.map((x, i) => x - dot(v, n) * n[i]); tl = Math.hypot(...t); }
+    if (tl < 1e-6) { t = Math.abs(n[0]) < 0.9 ? [1, 0, 0] : [0, 0, 1]; t = t.map((x, i) => x - dot(t, n) * n[i]); tl = Math.hypot(...t); }
     t = t.map((x) => x / tl);
     const defs = svg("defs", {}, fig);
     for (const [name, col] of Object.entries(COLORS)) {
@@ -595,7 +600,7 @@
       arrow("h", li.h, "h" + subscript(i));
     });
     const cap = svg("text", { x: 8, y: 14, fill: "#9aa0a6", "font-size": 11 }, fig);
-    cap.textContent = "in the plane of n and v (lights below the horizon left out)";
+    cap.textContent = lit ? "in the plane of n and l: v and h as projected onto it" : "in the plane of n and v";
     return fig;
   }
 
