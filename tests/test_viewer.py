@@ -161,6 +161,40 @@ def test_difference_of_identical_images_is_zero_and_signs_show():
     assert u8[2, 2].tolist() == [0, 0, 0]
 
 
+# --- the fast 8-bit encoding ---------------------------------------------------------------------
+def _around_thresholds(method, width=1500):
+    from photometria.viewer.display import thresholds
+    t = thresholds(method)
+    band = (t.view(np.int32).astype(np.int64)[:, None] + np.arange(-width, width + 1)[None, :]).ravel()
+    band = band[band >= 0].astype(np.int32).view(np.float32)
+    spread = (10.0 ** np.random.default_rng(0).uniform(-9, 3, 300000)).astype(np.float32)
+    special = np.array([0.0, 1.0, 2.0, np.finfo(np.float32).max, np.finfo(np.float32).tiny, 1e-45], np.float32)
+    values = np.concatenate([band, spread, special])
+    return values[: len(values) // 3 * 3].reshape(1, -1, 3)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # float32 max × 2^e: inf, on purpose
+@pytest.mark.parametrize("exposure", [0.0, 1.5, -2.3, 7.0, -30.0])
+def test_the_fast_encoding_is_to_srgb8_exactly(exposure):
+    from photometria.color import to_srgb8
+    from photometria.viewer.display import encode_rgb, encode_rgba, thresholds
+    t = thresholds("clamp")
+    assert np.all(np.diff(t) > 0) and to_srgb8(t[:1], "clamp")[0] == 1
+    values = _around_thresholds("clamp")
+    assert (encode_rgb(values, "clamp", exposure) == to_srgb8(values, "clamp", exposure)).all()
+    rgba = encode_rgba(values, "clamp", exposure)
+    assert (rgba[..., :3] == to_srgb8(values, "clamp", exposure)).all() and (rgba[..., 3] == 255).all()
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # float32 max × 2^e: inf, on purpose
+@pytest.mark.parametrize("method", ["reinhard", "aces"])
+def test_other_tone_maps_take_the_reference_path(method):
+    from photometria.color import to_srgb8
+    from photometria.viewer.display import encode_rgba
+    values = _around_thresholds(method, width=50)
+    assert (encode_rgba(values, method, 0.5)[..., :3] == to_srgb8(values, method, 0.5)).all()
+
+
 # --- camera -------------------------------------------------------------------------------------------
 CAM = pm.Camera(position=(1.0, 2.0, 5.0), look_at=(0.5, 0.3, -0.2), fov=50.0)
 

@@ -434,8 +434,15 @@ class Engine:
                 if mode == "falsecolor":
                     self._note("path-falsecolor", "the false-colour view shows the raster renderer's illuminance "
                                                   "AOV; the path tracer has none, so its side shows the image")
-                u8, legend = image.to_uint8(), None
+                u8, legend = self._display(image), None
             self._send(side, u8, legend, self.sides[side], time.perf_counter() - t0)
+
+    def _display(self, image):
+        """The image's 8-bit pixels, exactly ``Image.to_uint8``: RGBA straight from the fast
+        encoder when frames are raw RGBA, else RGB."""
+        from .display import encode_rgb, encode_rgba
+        encode = encode_rgba if self.format == "rgba" else encode_rgb
+        return encode(image.rgb, image.tonemap, image.exposure)
 
     def _render_side(self, side, r, mode):
         settings = r.settings

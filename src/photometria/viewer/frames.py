@@ -42,7 +42,11 @@ def luminance(rgb) -> np.ndarray:
 
 
 def encode_pixels(u8: np.ndarray, fmt: str = "rgba", quality: int = 90) -> bytes:
-    """H×W×3 uint8 sRGB → the bytes of a frame: raw RGBA rows, or a JPEG or PNG file."""
+    """H×W×3 (or ×4, RGBA) uint8 sRGB → the bytes of a frame: raw RGBA rows, or a JPEG or PNG file."""
+    if u8.shape[2] == 4:
+        if fmt == "rgba":
+            return np.ascontiguousarray(u8).tobytes()
+        u8 = np.ascontiguousarray(u8[..., :3])
     if fmt == "rgba":
         h, w = u8.shape[:2]
         rgba = np.empty((h, w, 4), dtype=np.uint8)
