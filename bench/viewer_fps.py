@@ -10,7 +10,8 @@ page draws the frame). It reports, per frame format (raw RGBA and JPEG):
 - the server's share: render, tone map and encode time per frame (from the frame headers).
 
 As the baseline, back to back in the same script: the same camera moves rendered by a session in
-this process with no server and no browser (render + tone map), the ceiling the viewer can reach.
+this process (``Renderer.render`` alone: no tone map, no server, no browser), the ceiling the
+viewer can reach.
 
     python bench/viewer_fps.py [--seconds 6] [--formats rgba,jpeg]
 """
@@ -64,16 +65,16 @@ def drive(page, seconds: float):
 
 
 def baseline(seconds: float):
-    """The same orbit in this process: session render + tone map, no server, no browser."""
+    """The same orbit in this process: the session's render alone."""
     import photometria as pm
     from photometria.demo import demo_scene
     from photometria.viewer.orbit import orbit
     r = pm.Renderer(demo_scene())
-    r.render().to_uint8()  # compile / warm up
+    r.render()  # compile / warm up
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         r.set("camera.position", orbit(r.scene.camera, 6, 0))
-        r.render().to_uint8()
+        r.render()
         n += 1
     return n / (time.perf_counter() - t0)
 
@@ -120,7 +121,7 @@ def main(argv=None):
         print(f"  {fmt:5s}: {fps:5.1f} frames/s input→screen; latency median {percentile(lat, 0.5):6.0f} ms, "
               f"p90 {percentile(lat, 0.9):6.0f} ms; per frame on the server: render {render:.0f} ms, "
               f"tone map {tone:.1f} ms, encode {enc:.1f} ms ({rate:.0f} input events/s)")
-    print(f"  baseline, same orbit in-process (render + tone map, no server, no browser): {base:5.1f} frames/s")
+    print(f"  baseline, same orbit in-process (Renderer.render alone): {base:5.1f} frames/s")
     for fmt, (fps, *_rest) in results.items():
         print(f"  {fmt}: viewer / baseline = {fps / base:.2f}")
 
