@@ -297,9 +297,11 @@ def test_compare_splits_the_image_and_shows_the_difference(fresh):
     fresh.mouse.down()
     fresh.mouse.move(box["x"] + 0.25 * box["width"], div["y"] + 10, steps=4)
     fresh.mouse.up()
-    fresh.wait_for_timeout(100)
+    fresh.wait_for_function("Math.abs(window.photometriaViewer.state.divider - 0.25) < 0.01", timeout=TIMEOUT)
+    fresh.evaluate("new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)))")
     shown = canvas_pixels(fresh)
-    x = round(0.25 * W)
+    x = fresh.evaluate(f"Math.round(window.photometriaViewer.state.divider * {W})")
+    assert abs(x - 0.25 * W) <= 2
     assert (shown[:, :x] == phong[:, :x]).all() and (shown[:, x:] == blinn[:, x:]).all()
     fresh.select_option("#view-mode", "difference")
     fresh.wait_for_function("document.getElementById('legend').dataset.kind === 'difference'", timeout=TIMEOUT)
