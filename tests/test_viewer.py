@@ -467,6 +467,27 @@ def test_orbit_and_zoom_move_the_camera(engine):
     assert pos == pytest.approx(list(expected))
 
 
+def test_the_path_tracer_renders_pass_by_pass_and_restarts_on_a_change(engine):
+    e, rec = engine
+    e.submit({"type": "set", "values": {"render.spp": 16, "render.renderer": "path"}, "seq": 1})
+    rec.wait(lambda: any(h["spp"] == 16 and h["seq"] == 1 for h, _ in rec.frames()))
+    passes = [h["spp"] for h, _ in rec.frames() if h["seq"] == 1 and h["renderer"] == "path"]
+    assert passes == sorted(passes) and passes[-1] == 16 and passes[0] < 16  # progressive, then done
+    time.sleep(0.3)
+    assert [h["spp"] for h, _ in rec.frames() if h["seq"] == 1][-1] == 16  # it stops at the target
+    e.submit({"type": "set", "values": {"lights.0.intensity": 5.0}, "seq": 2})
+    rec.wait(lambda: any(h["spp"] == 16 and h["seq"] == 2 for h, _ in rec.frames()))
+    again = [h["spp"] for h, _ in rec.frames() if h["seq"] == 2]
+    assert again[0] < 16  # started over
+    header, pixels = [f for f in rec.frames() if f[0]["seq"] == 2][-1]
+    # All the passes together are the 16-spp image of the changed scene (samples depend only on
+    # seed, pixel and sample index); passes agree with one render to 1e-5 relative
+    # (docs/passes.md), so an 8-bit value may differ by one where it sits on a rounding boundary.
+    want = pm.Renderer(small_scene(), renderer="path", spp=16).set("lights.0.intensity", 5.0).render().to_uint8()
+    got = np.frombuffer(pixels, dtype=np.uint8).reshape(48, 64, 4)[..., :3].astype(int)
+    assert np.abs(got - want).max() <= 1 and (got != want).mean() < 0.001
+
+
 def test_every_preset_loads_and_renders(engine):
     e, rec = engine
     for name in PRESETS:
