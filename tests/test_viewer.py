@@ -616,7 +616,22 @@ def test_sigterm_and_ctrl_c_stop_it_cleanly(tmp_path):
     for sig in (signal.SIGTERM, signal.SIGINT):
         proc, port, token = start_viewer()
         assert status(get(port, f"/?token={token}")) == 200
+        # A page is connected when it stops: its WebSocket is closed, not left hanging.
+        key = base64.b64encode(os.urandom(16)).decode()
+        ws = socket.create_connection(("127.0.0.1", port), timeout=30)
+        ws.sendall(f"GET /ws?token={token} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                   f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+                   f"Origin: http://127.0.0.1:{port}\r\n\r\n".encode())
+        assert ws.recv(12) == b"HTTP/1.1 101"
         rc, out, err = stop_viewer(proc, sig)
+        rest = b""
+        while True:
+            chunk = ws.recv(65536)
+            if not chunk:
+                break
+            rest += chunk
+        ws.close()
+        assert bytes([0x88, 2]) + struct.pack("!H", 1001) in rest  # "going away"
         assert rc == 0, err
         assert "Traceback" not in err and out == ""
 
