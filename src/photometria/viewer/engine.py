@@ -272,8 +272,7 @@ class Engine:
             "type": "scene", "controls": describe(params, tuple(a.scene.materials)), "presets": preset_list(),
             "preset": self.preset, "preset_title": p.title if p else None, "preset_text": p.text if p else None,
             "compare": self.compare, "view": self.view, "format": self.format,
-            "width": a.settings.width, "height": a.settings.height,
-            "legend_stops": {"falsecolor": fr.FALSECOLOR_STOPS, "difference": fr.DIFFERENCE_STOPS}}))
+            "width": a.settings.width, "height": a.settings.height}))
 
     def _compare_on(self, path, a, b):
         if not settable(path) or path not in self._all_paths():
