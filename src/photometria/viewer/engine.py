@@ -108,7 +108,6 @@ class Engine:
         self._last_frames = {}       # side -> packed frame, for pages that connect later
         self._timings = {}           # side -> (seconds, spp) of its last render
         self._halted = False         # a frame failed: wait for new input
-        self._done_at_once = set()   # path-traced sides rendered whole (no progressive passes)
         self._applied_seq = 0
         self._frame_id = 0
         self._notes_sent = set()
@@ -243,8 +242,7 @@ class Engine:
 
     def _progressive(self, side) -> bool:
         r = self.sides[side]
-        return (r.settings.renderer == "path" and r.spp_done < r.settings.spp and not self._halted
-                and side not in self._done_at_once)
+        return r.settings.renderer == "path" and r.spp_done < r.settings.spp and not self._halted
 
     def _load(self, scene, preset=None):
         """Show ``scene`` (dropping any compare view)."""
@@ -399,8 +397,6 @@ class Engine:
         for side in [s for s in SIDES if s in self.sides]:
             r = self.sides[side]
             path = r.settings.renderer == "path"
-            if side in self._stale:
-                self._done_at_once.discard(side)
             if side in self._stale or (path and self._progressive(side)):
                 self._images[side] = self._render_side(side, r, mode)
                 rendered.append(side)
@@ -450,16 +446,7 @@ class Engine:
             if side in self._stale:
                 self._pass_spp[side] = 1
             spp = max(1, min(self._pass_spp.get(side, 1), settings.spp - r.spp_done))
-            try:
-                image = r.render_pass(spp=spp)
-            except ImportError:
-                # A photometria without progressive passes: the whole render at once.
-                self._note("no-passes", "this photometria has no progressive path tracing: "
-                                        "the path tracer renders all its samples at once")
-                image = r.render()
-                self._done_at_once.add(side)
-                self._timings[side] = (time.perf_counter() - t0, settings.spp)
-                return image, None
+            image = r.render_pass(spp=spp)
             elapsed = time.perf_counter() - t0
             # Passes of about a quarter second: short enough to restart quickly, long enough not
             # to spend the time on sending frames.
