@@ -119,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
+
+    from .viewer.command import add_parser as add_view_parser
+    add_view_parser(sub)
     from .passes import add_parser as add_merge_parser
     add_merge_parser(sub)
     from .figures.command import add_parser as add_figures_parser
@@ -312,6 +315,9 @@ def main(argv=None) -> int:
                                        "see photometria --help")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "view":
+                from .viewer.command import cmd_view
+                return cmd_view(args)
             if args.command == "merge":
                 from .passes import cmd_merge
                 return cmd_merge(args)
