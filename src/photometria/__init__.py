@@ -27,6 +27,15 @@ def render(scene, **overrides):
     return _render(scene, **overrides)
 
 
+def sweep(scene, vary, client=None, **options):
+    """Render ``scene`` for every combination of ``vary`` ({PATH: values}, docs/parameters.md) to
+    ``output/NNNN.png`` (``output="sweep"``) and ``output/manifest.json``; returns the manifest.
+    ``client``: None (this process), a ``distributed.Client``, ``"local"`` or ``"tcp://HOST:PORT"``
+    (Dask). See :func:`photometria.sweeps.sweep` for the options."""
+    from .sweeps import sweep as _sweep
+    return _sweep(scene, vary, client, **options)
+
+
 def __getattr__(name):
     if name == "Image":
         from .image import Image
@@ -37,6 +46,6 @@ def __getattr__(name):
     raise AttributeError(name)
 
 
-__all__ = ["load_scene", "render", "Renderer", "Image", "Scene", "Camera", "AmbientLight", "AreaLight",
+__all__ = ["load_scene", "render", "sweep", "Renderer", "Image", "Scene", "Camera", "AmbientLight", "AreaLight",
            "DirectionalLight", "PointLight", "SpotLight", "Material", "Object", "RenderSettings",
            "PhotometriaError", "PhotometriaWarning", "__version__"]

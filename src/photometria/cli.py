@@ -115,12 +115,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--ground", action="store_true", help="bare mesh: add a ground plane")
     r.add_argument("--checkpoint", type=_float("--checkpoint 60"), metavar="SECONDS",
                    help="path tracer: write the image so far every SECONDS (Ctrl-C also writes it)")
+    r.add_argument("--dask", metavar="ADDRESS", help='path tracer: split the samples into passes on Dask, '
+                                                      '"local" (a LocalCluster here) or tcp://HOST:PORT, and merge them')
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary line")
 
     i = sub.add_parser("info", help="validate a scene and summarize it")
     i.add_argument("scene", nargs="?", help="scene file; omitted: the built-in demo scene")
     from .passes import add_parser as add_merge_parser
     add_merge_parser(sub)
+    from .sweeps import add_parser as add_sweep_parser
+    add_sweep_parser(sub)
     return p
 
 
@@ -236,7 +240,11 @@ def cmd_render(args) -> int:
         with warnings.catch_warnings():
             # An interrupted render is reported below, with the file it wrote.
             warnings.filterwarnings("ignore", "render interrupted", PhotometriaWarning)
-            image = render(scene, progress=progress, aovs=aovs, checkpoint=checkpoint)
+            if args.dask is not None:
+                from .distributed import render_split_cli
+                image = render_split_cli(args, scene, values, aovs, progress)
+            else:
+                image = render(scene, progress=progress, aovs=aovs, checkpoint=checkpoint)
     except PhotometriaError as e:
         # A setting the flags chose but this version cannot do (e.g. --renderer path): name the flag.
         key = (e.key or "").removeprefix("render.")
@@ -292,6 +300,9 @@ def main(argv=None) -> int:
                                        "see photometria --help")
             if args.command == "render":
                 return cmd_render(args)
+            if args.command == "sweep":
+                from .sweeps import cmd_sweep
+                return cmd_sweep(args)
             if args.command == "merge":
                 from .passes import cmd_merge
                 return cmd_merge(args)

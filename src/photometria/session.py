@@ -88,6 +88,17 @@ class Renderer:
                 self._accumulator = None
         return self
 
+    def use_scene(self, scene: Scene):
+        """Render ``scene`` from now on: what it shares with the current scene (the same objects,
+        the same triangles) is kept, as after :meth:`set`. A sweep's frames are each the base scene
+        with their own values (``base.with_values(values)``), not the previous frame changed again."""
+        if not isinstance(scene, Scene):
+            raise PhotometriaError(f"use_scene() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
+        with self._lock:
+            if scene is not self._scene:
+                self._scene = scene
+                self._accumulator = None
+
     def use_settings(self, settings):
         """Render with these :class:`RenderSettings` from now on (what ``render(scene, **overrides)``
         does with its overrides); a no-op when they are the ones in force."""
