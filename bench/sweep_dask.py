@@ -12,7 +12,9 @@ intensity swept over 64 values. Run back to back in one script, on one machine:
   warm-up sweep of one frame per worker, as the in-process runs are timed after a warm-up frame.
 
 Every run writes its frames to a scratch folder; the LocalCluster frames are checked to be
-bit-identical to the in-process ones. Prints the times and the speed-ups.
+bit-identical to the in-process ones. Prints the times, the CPU seconds (this process; each
+worker process) and the speed-ups, and the load average: on a shared machine the wall-clock
+ratio measures the other users as much as the cluster, the CPU seconds do not.
 
     python bench/sweep_dask.py                      # 64 frames, 2 workers
     python bench/sweep_dask.py --frames 16 --raster # raster frames instead (Dask overhead shows)
@@ -62,16 +64,19 @@ def main():
     print(f"{args.frames} frames of examples/cornell.toml, {args.size}×{args.size}, {kind}; "
           f"{os.cpu_count()} cores, {args.workers} workers × 1 thread")
 
+    load0 = f"{os.getloadavg()[0]:.2f}"
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         pm.sweep(scene, {"lights.0.intensity": [1.0]}, output=tmp / "warm", **settings)  # kernels compiled or loaded
-        times = {}
-        t0 = time.perf_counter()
+        times, cpu = {}, {}
+        t0, c0 = time.perf_counter(), time.process_time()
         pm.sweep(scene, vary, output=tmp / "one", threads=1, **settings)
         times["one process, 1 thread"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        cpu["one process, 1 thread"] = time.process_time() - c0
+        t0, c0 = time.perf_counter(), time.process_time()
         pm.sweep(scene, vary, output=tmp / "all", **settings)
         times["one process, all cores"] = time.perf_counter() - t0
+        cpu["one process, all cores"] = time.process_time() - c0
 
         t0 = time.perf_counter()
         cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
@@ -83,9 +88,13 @@ def main():
             pm.sweep(scene, {"lights.0.intensity": [1.0 + i for i in range(args.workers)]}, client=client,
                      output=tmp / "warm-dask", **settings)
             warm = time.perf_counter() - t0
+            c0 = client.run(time.process_time)
             t0 = time.perf_counter()
             pm.sweep(scene, vary, client=client, output=tmp / "dask", **settings)
             times["LocalCluster"] = time.perf_counter() - t0
+            c1 = client.run(time.process_time)
+            worker_cpu = [c1[w] - c0[w] for w in c0 if w in c1]
+            cpu["LocalCluster"] = sum(worker_cpu)
         finally:
             client.close()
             cluster.close()
@@ -93,7 +102,7 @@ def main():
 
     width = max(len(k) for k in times)
     for k, t in times.items():
-        print(f"  {k:<{width}}  {t:7.2f} s  {args.frames / t:6.2f} frames/s")
+        print(f"  {k:<{width}}  {t:7.2f} s  {args.frames / t:6.2f} frames/s   CPU {cpu[k]:6.2f} s")
     print(f"  LocalCluster start {start:.2f} s, warm-up sweep (first frame per worker) {warm:.2f} s")
     base1, base_all, dask = times["one process, 1 thread"], times["one process, all cores"], times["LocalCluster"]
     print(f"speed-up of the LocalCluster: {base1 / dask:.2f}× against one process on 1 thread, "
@@ -101,6 +110,13 @@ def main():
           f"({(base1 + 0) / (dask + start + warm):.2f}× and {base_all / (dask + start + warm):.2f}× "
           f"with the cluster's start and warm-up)")
     print(f"frames bit-identical across the three runs: {same}")
+    # On a machine that other work keeps busy the wall clock says little about parallelism; the
+    # CPU seconds say what each worker did. With a free core per worker, the sweep would take
+    # about as long as its busiest worker's CPU time.
+    print(f"CPU per worker: {', '.join(f'{c:.2f} s' for c in worker_cpu)}; with a free core per worker the "
+          f"speed-up would be about {cpu['one process, 1 thread'] / max(worker_cpu):.2f}× against one process on "
+          f"1 thread (its CPU time over the busiest worker's)")
+    print(f"load average before / after: {load0} / {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

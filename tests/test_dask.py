@@ -188,8 +188,19 @@ def test_resume_on_the_cluster(client, scene_file, tmp_path):
     assert json.loads((out / "manifest.json").read_text())["frames_done"] == 3
 
 
-def test_an_unreachable_scheduler_is_bad_input(scene_file, tmp_path, capsys):
+def test_an_unreachable_scheduler_is_bad_input(scene_file, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("photometria.distributed.CONNECT_TIMEOUT", "1s")
     assert run("sweep", scene_file, "--vary", "lights.0.intensity=[1,2]", "-o", tmp_path / "x",
                "--dask", "tcp://127.0.0.1:9") == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert ERROR_LINE.match(err) and "cannot reach the Dask scheduler" in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_dask_local_starts_and_closes_its_own_cluster(scene_file, tmp_path):
+    here, there = tmp_path / "here", tmp_path / "there"
+    flags = ["--vary", "lights.0.intensity=[3,9]", "--format", "pfm", "-q"]
+    assert run("sweep", scene_file, "-o", here, *flags) == 0
+    assert run("sweep", scene_file, "-o", there, "--dask", "local", *flags) == 0
+    for name in ("0000.pfm", "0001.pfm"):
+        assert (here / name).read_bytes() == (there / name).read_bytes()

@@ -28,6 +28,7 @@ from .errors import PhotometriaError
 __all__ = ["require_dask", "open_client", "run_frames", "render_split", "split_samples", "frame_threads"]
 
 INSTALL = "pip install 'photometria[dask]'"
+CONNECT_TIMEOUT = "10s"   # how long to try a scheduler's address before calling it unreachable
 
 
 def require_dask(key: str = "--dask"):
@@ -64,7 +65,7 @@ def open_client(target, key: str = "--dask"):
     if "://" not in target and ":" not in target:
         raise PhotometriaError(f"{target!r} is not a scheduler address", '"local" or tcp://HOST:PORT', key=key)
     try:
-        client = distributed.Client(target, timeout="10s")
+        client = distributed.Client(target, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as e:
         raise PhotometriaError(f"cannot reach the Dask scheduler at {target} ({type(e).__name__})",
                                "a running scheduler: dask scheduler, then dask worker ADDRESS", key=key) from None

@@ -529,16 +529,20 @@ def _run_sweep(source, base, vary, client, output, format, aovs, resume, values,
     folder = Path(output)
     if folder.exists() and not folder.is_dir():
         raise PhotometriaError("the output is not a folder", "a folder for the frames", file=folder)
-    if client is None:
+    earlier = _read_manifest(folder) if resume and folder.is_dir() else {}
+    kept = {f.index for f in frames if _still_good(earlier.get(f.index), f, folder)}
+    if client is None or len(kept) == len(frames):
         engine = contextlib.nullcontext(None)
     else:
         from .distributed import open_client
         engine = open_client(client)
     with engine as c:  # a cluster that cannot be reached is refused before anything is written
-        folder.mkdir(parents=True, exist_ok=True)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise PhotometriaError(f"cannot make the output folder: {e.strerror or e}", "a folder that can be written",
+                                   file=folder) from None
         check_writable(folder / MANIFEST)
-        earlier = _read_manifest(folder) if resume else {}
-
         from . import __version__
         header = {"photometria": __version__, "scene": source.name, "scene_id": source.key,
                   "set": {k: _plain(v) for k, v in (values or {}).items()},
@@ -548,7 +552,7 @@ def _run_sweep(source, base, vary, client, output, format, aovs, resume, values,
         manifest = _Manifest(folder, header, frames)
         todo = []
         for f in frames:
-            if _still_good(earlier.get(f.index), f, folder):
+            if f.index in kept:
                 manifest.done(earlier[f.index])
             else:
                 todo.append(f)
