@@ -310,3 +310,32 @@ def test_photometric_stereo_example_recovers_the_normals(tmp_path):
     n_true = read_pfm(out / "0000.normal.pfm")[lit]
     angle = np.degrees(np.arccos(np.clip((n * n_true).sum(axis=1), -1.0, 1.0)))
     assert angle.max() < 0.05
+
+
+# ------------------------------------------------------------------------------------ guards
+
+
+def test_split_samples_cover_the_range_once():
+    from photometria.distributed import split_samples
+    assert split_samples(64, 0, 8) == [(8 * i, 8) for i in range(8)]
+    assert split_samples(10, 5, 4) == [(5, 3), (8, 3), (11, 2), (13, 2)]
+    assert split_samples(3, 0, 8) == [(0, 1), (1, 1), (2, 1)]
+    assert split_samples(7, 100, 1) == [(100, 7)]
+
+
+def test_a_worker_that_loads_another_scene_refuses_it(tmp_path, scene_file):
+    import dataclasses
+
+    from photometria import sweeps
+    from photometria.sweeps import SceneSource, plan_frames, render_frame
+    sweeps._held.clear()  # a worker that has not loaded this scene yet
+    source, base = SceneSource.of(path=scene_file)
+    frame = plan_frames(base, {"lights.0.intensity": [5]}, {}, "png")[0]
+    scene_file.write_text(SCENE.replace("intensity = 12", "intensity = 13"))  # the file changed under it
+    with pytest.raises(PhotometriaError, match="differs from the one the sweep was planned with"):
+        render_frame(source, frame, {}, str(tmp_path), "png")
+    # And a frame planned with other settings than the worker computes is refused too.
+    scene_file.write_text(SCENE)
+    with pytest.raises(PhotometriaError, match="another hash"):
+        render_frame(source, dataclasses.replace(frame, hash="0" * 64), {}, str(tmp_path), "png")
+    assert not list(tmp_path.glob("*.png"))
