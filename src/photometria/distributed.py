@@ -131,7 +131,8 @@ def _wait_for_workers(client, key):
 def run_frames(client, source, frames, overrides, folder: Path, fmt, aovs, finished) -> None:
     """Render ``frames`` on the cluster; ``finished(entry)`` is called (here) as each is written.
 
-    The scene goes to each worker once (scattered); each task carries one frame's values. A task
+    The scene source goes to each worker once (:func:`_source_future`); each task carries one
+    frame's values. A task
     whose worker dies is run again by the scheduler on another worker; an error in a frame
     cancels the rest and is raised here.
     """
@@ -152,7 +153,7 @@ def run_frames(client, source, frames, overrides, folder: Path, fmt, aovs, finis
                                        "an output folder on storage that every worker shares", file=folder)
             finished(entry)
     finally:
-        client.cancel(futures)
+        client.cancel(futures + [src])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -233,7 +234,7 @@ def render_split(target, source, settings, aovs=(), progress=None, passes=None):
                 got.append(_ReceivedPass(*fut.result()))
                 tick(f"pass {len(got)}/{len(ranges)}", len(got) / len(ranges))
         finally:
-            client.cancel(futures)
+            client.cancel(futures + [src])
     got.sort(key=lambda p: p.ranges[0][0])
     rgb, merged, attributes = merge(got)
     image = Image(rgb, merged, exposure=settings.exposure, tonemap=settings.tonemap, attributes=attributes)
