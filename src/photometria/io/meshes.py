@@ -13,8 +13,10 @@ as strings). A well-formed OBJ is parsed in bulk by numpy (about 1.5 s for a mil
 anything unusual (continuation lines, inline comments, mixed face formats, errors) goes through
 a line-by-line parser that gives each error its line. Polygons become triangle fans. One part is
 made per ``usemtl`` material, holding only the vertices its faces use; a vertex used with two
-different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY and STL go through trimesh with ``process=False``, which keeps their
-vertices and normals as stored. glTF and GLB are read by :mod:`photometria.io.gltf` (node
+different ``vn`` (or, in a textured part, ``vt``) becomes two vertices. PLY is read by
+:mod:`photometria.io.ply` (any encoding, any polygon sizes, its own ``nx ny nz`` normals); STL
+goes through trimesh with ``process=False``, and its triangles' corners are welded where they are
+equal. glTF and GLB are read by :mod:`photometria.io.gltf` (node
 transforms, the scene's nodes, per-primitive materials), which trimesh gets wrong in places.
 
 Material mapping (into :class:`photometria.scene.Material`):
@@ -25,8 +27,7 @@ Material mapping (into :class:`photometria.scene.Material`):
   Material's defaults. ``map_Kd file`` (relative to the MTL file; options such as ``-s``/``-o``
   are ignored with a warning) → ``kd_texture``, which multiplies ``Kd`` (``Kd`` defaults to 1
   then); the faces' ``vt`` become the part's ``uvs`` (repeat wrapping, v = 0 at the bottom of the
-  image). A missing texture file is a warning (untextured), an unreadable one an error. Other
-  texture maps are ignored (with a warning).
+  image). A missing or unreadable texture file is an error. Other texture maps are ignored (with a warning).
 - glTF ``pbrMetallicRoughness.baseColorFactor`` (linear RGB, default 1) → kd of a "lambert"
   material; with ``metallicFactor`` or ``roughnessFactor``, a "blinn-phong" approximation;
   ``emissiveFactor`` × ``KHR_materials_emissive_strength`` → emission (nits). The mapping is
@@ -36,6 +37,7 @@ Material mapping (into :class:`photometria.scene.Material`):
 
 from __future__ import annotations
 
+import logging
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -220,14 +222,25 @@ def load_mesh(path) -> list[MeshPart]:
     if not path.is_file():
         raise PhotometriaError("mesh file not found" if not path.exists() else "mesh path is not a file",
                                _EXPECTED_FORMAT, file=path)
+    try:
+        empty = path.stat().st_size == 0
+    except OSError:
+        empty = False  # reading it reports why
+    if empty:
+        raise PhotometriaError("the file is empty", f"a mesh file in {ext[1:].upper()} format", file=path)
+    short = 0
     if ext == ".obj":
         raw = _load_obj(path)
+    elif ext == ".ply":
+        from .ply import read_ply
+        V, F, N, short = read_ply(path)
+        raw = [(V, F, N, None, path.stem, None, None)]
     elif ext in (".gltf", ".glb"):
         from .gltf import gltf_mesh_parts
         raw = gltf_mesh_parts(path)
     else:
         raw = _load_with_trimesh(path, ext)
-    parts, dropped = [], 0
+    parts, dropped = [], short
     for V, F, N, material, name, key, UV in raw:
         # No face numbers in messages here: trimesh renumbers faces when it triangulates, and
         # OBJ faces were already checked, with their line, while parsing.
@@ -299,7 +312,8 @@ def _obj_index(i: int, count: int, token: str, what: str, so_far: str, path, no)
             raise PhotometriaError(f"{what} {token} is out of range ({so_far})", f"indices 1..{count} or -1..-{count}",
                                    file=path, line=no)
         return i + count
-    raise PhotometriaError(f"{what} 0", "OBJ indices start at 1", file=path, line=no)
+    raise PhotometriaError(f"{what} 0 is not an OBJ index", "indices from 1, or negative ones counting back from -1",
+                           file=path, line=no)
 
 
 def _parse_obj_slow(path: Path, text: str):
@@ -700,7 +714,8 @@ _MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-c
 
 def _map_kd(path: Path, no: int, line: str, loaded: dict):
     """The Texture of a ``map_Kd [options] file`` line (file relative to the MTL file), or None
-    with a warning when the file does not exist. Raises PhotometriaError for an unreadable image."""
+    (with a warning) for a line without a file name. Raises PhotometriaError for a missing or
+    unreadable image."""
     from ..shading.texture import load_texture
 
     toks = line.split()[1:]
@@ -727,8 +742,10 @@ def _map_kd(path: Path, no: int, line: str, loaded: dict):
     candidates = [path.parent / name, path.parent / Path(name.replace("\\", "/")).name]
     found = next((c for c in candidates if c.is_file()), None)
     if found is None:
-        warn(f"{path}:{no}: texture {name!r} not found; the material is untextured")
-        return None
+        # A missing file is bad input (docs/errors.md), not a silently untextured material.
+        what = "is a folder" if candidates[0].is_dir() else "not found"
+        raise PhotometriaError(f"map_Kd texture {name!r} {what}", "an image file relative to the MTL file's folder",
+                               file=path, line=no)
     if found not in loaded:
         loaded[found] = load_texture(found)
     return loaded[found]
@@ -786,12 +803,20 @@ def _trimesh_error(path: Path, ext: str, err: Exception) -> PhotometriaError:
 def _load_with_trimesh(path: Path, ext: str):
     import trimesh
 
+    # trimesh logs its own notes (e.g. "unable to use sparse matrix, falling back!" with a
+    # traceback, where scipy is missing) through Python's last-resort handler, onto the user's
+    # terminal: photometria reports what matters about a file itself.
+    log = logging.getLogger("trimesh")
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)
     try:
         loaded = trimesh.load(str(path), force="mesh", process=False)
     except PhotometriaError:
         raise
     except Exception as e:  # trimesh raises many kinds (ValueError, KeyError, struct.error, ...)
         raise _trimesh_error(path, ext, e) from None
+    finally:
+        log.setLevel(level)
 
     if not isinstance(loaded, trimesh.Trimesh) or len(getattr(loaded, "faces", ())) == 0:
         raise PhotometriaError("the mesh has no valid triangle (no faces in the file)",
@@ -799,9 +824,7 @@ def _load_with_trimesh(path: Path, ext: str):
     V = np.asarray(loaded.vertices, dtype=np.float64)
     F = np.asarray(loaded.faces, dtype=np.int64)
     N = None
-    if ext == ".ply":
-        N = _ply_normals(loaded, len(V))
-    elif ext == ".stl":
+    if ext == ".stl":
         # STL stores three separate corners per triangle; weld exactly equal positions so that
         # smooth ("vertex"/"auto") normals can see which triangles touch. NaN is checked first
         # because it never compares equal.
@@ -810,27 +833,3 @@ def _load_with_trimesh(path: Path, ext: str):
         V, inv = np.unique(V + 0.0, axis=0, return_inverse=True)
         F = inv.reshape(-1)[F]
     return [(V, F, N, None, path.stem, None, None)]
-
-
-def _ply_normals(mesh, n_vertices: int):
-    """The PLY's own ``nx ny nz`` vertex properties (trimesh's computed normals don't count).
-
-    trimesh keeps the raw vertex element as a dict of columns for ASCII files and as one numpy
-    structured array for binary ones: both are indexed by property name.
-    """
-    raw = (mesh.metadata or {}).get("_ply_raw")
-    vert = raw.get("vertex") if isinstance(raw, dict) else None
-    data = vert.get("data") if isinstance(vert, dict) else None
-    if isinstance(data, np.ndarray):
-        names = data.dtype.names or ()
-    elif isinstance(data, dict):
-        names = tuple(data)
-    else:
-        return None
-    if not all(k in names for k in ("nx", "ny", "nz")):
-        return None
-    try:
-        N = np.column_stack([np.asarray(data[k], dtype=np.float64).reshape(-1) for k in ("nx", "ny", "nz")])
-    except (TypeError, ValueError):
-        return None
-    return N if N.shape == (n_vertices, 3) else None
