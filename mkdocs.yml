@@ -36,6 +36,7 @@ nav:
   - AOVs: aovs.md
   - Passes: passes.md
   - Viewer: viewer.md
+  - Sweeps and Dask: sweeps.md
   - Figures: figures.md
   - Images and tone maps: images.md
   - Bad input and errors: errors.md

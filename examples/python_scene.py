@@ -3,7 +3,7 @@ a point, a spot and a directional light and a little ambient light.
 
     python examples/python_scene.py          # writes python_scene.png here
 
-It is the same scene a TOML file would describe (SPEC §6), key for key: every class below takes
+It is the same scene a TOML file would describe (docs/scene-format.md), key for key: every class below takes
 the keys of its TOML table as keyword arguments. Units are physical: metres, candela for point
 and spot lights, lux for the directional light, nits for ambient radiance; angles in degrees.
 """

@@ -1,7 +1,9 @@
-"""An independent, plain-numpy reference for SPEC §2 (light arriving at x), §3 (the local models),
-§4 (flat / Gouraud / Phong shading, two-sided normals, exact shadows) and §5 (the camera).
+"""An independent, plain-numpy reference for the light arriving at x (docs/lights/point.md, spot.md,
+directional.md), the local models (docs/models/lambert.md, phong.md, blinn-phong.md, normalized.md),
+flat / Gouraud / Phong shading with two-sided normals and exact shadows (docs/shading.md) and the
+camera (docs/conventions.md).
 
-Everything here is written from the SPEC text, in float64, one vectorized expression per formula;
+Everything here is written from the formulas of those pages, in float64, one vectorized expression per formula;
 nothing is imported from photometria's kernels (``photometria.shading``, ``photometria.raster``).
 The only things read from photometria are the user-facing dataclasses' attributes (a light's
 position, a material's kd, ...), so the reference sees exactly the scene the renderer sees, and,
@@ -33,7 +35,7 @@ def dot(a, b):
 
 
 # ----------------------------------------------------------------------------------------------
-# SPEC §5: the camera
+# docs/renderers/raster.md: the camera
 
 
 def camera_basis(cam):
@@ -76,7 +78,7 @@ def camera_rays(cam, W, H, offsets=((0.5, 0.5),)):
 
 
 def view_vectors(cam, X):
-    """v: unit vector from x to the eye; for an orthographic camera the constant −forward (§1)."""
+    """v: unit vector from x to the eye; for an orthographic camera the constant −forward (docs/conventions.md)."""
     f, _, _ = camera_basis(cam)
     if cam.projection == "orthographic":
         return np.broadcast_to(-f, X.shape).copy()
@@ -142,7 +144,7 @@ def face_normals(P, F):
 
 
 # ----------------------------------------------------------------------------------------------
-# SPEC §2: light arriving at x
+# docs/lights/point.md: light arriving at x
 
 
 def light_arrival(light, X):
@@ -199,7 +201,7 @@ def spot_edge_distance(light, X):
 
 
 # ----------------------------------------------------------------------------------------------
-# SPEC §3: the local reflection models
+# docs/models/lambert.md: the local reflection models
 
 
 def positive_power(x, p):
@@ -209,7 +211,7 @@ def positive_power(x, p):
 
 
 def shade(X, n, v, material, lights, ca, reflection="classic", vis=None):
-    """Radiance leaving X toward v, split into the SPEC terms (each (N, 3)).
+    """Radiance leaving X toward v, split into the terms of the local model (each (N, 3)).
 
     ``vis`` (N, n_lights) visibility, 1 lit / 0 shadowed (None: all lit). Returns a dict with
     'ambient' ka·ca, 'diffuse', 'specular', 'illuminance' Σ E_i·max(0, n·l_i) and 'rgb' (the sum).
@@ -260,7 +262,7 @@ def shade(X, n, v, material, lights, ca, reflection="classic", vis=None):
 
 
 # ----------------------------------------------------------------------------------------------
-# Exact shadows (SPEC §4): is the segment from x to the light blocked?
+# Exact shadows (docs/shading.md): is the segment from x to the light blocked?
 
 
 def shadow_visibility(X, lights, P, F, own_tri=None, scale=1.0):
@@ -312,7 +314,7 @@ def merge(meshes):
 
 
 def render_reference(scene, meshes, shading="phong", reflection="classic", shadows=True, offsets=((0.5, 0.5),)):
-    """The image SPEC §3–§5 defines for ``scene`` (its camera, lights, ambient, render width and
+    """The image the local model (docs/renderers/raster.md) defines for ``scene`` (its camera, lights, ambient, render width and
     height) drawn as ``meshes`` (a list of :class:`Mesh`), one sample per offset.
 
     Returns a dict of (H, W, S, ...) arrays: 'hit' (bool), 'tri', 'bary', 'depth' (inf on a

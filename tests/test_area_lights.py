@@ -1,4 +1,4 @@
-"""Area lights against closed forms and independent numerical integrals (SPEC §2, §3; issue 3).
+"""Area lights against closed forms and independent numerical integrals (docs/lights/point.md, docs/models/lambert.md; issue 3).
 
 The raster renderer's area-light terms claim to be exact (diffuse: Lambert's polygon formula,
 disks by their contour integral; Phong: Arvo's moments) or within 1% (Blinn-Phong: adaptive
@@ -97,7 +97,7 @@ def _midpoint(P, x, n, v, model, p, normalized, m):
 
 
 def camera_hits_floor(cam, W, H):
-    """World hit points on y = 0 of every pixel centre's ray (SPEC §5 mapping)."""
+    """World hit points on y = 0 of every pixel centre's ray (docs/renderers/raster.md mapping)."""
     f, r, u = (np.asarray(a) for a in cam.basis())
     t = math.tan(math.radians(cam.fov) / 2)
     i, j = np.meshgrid(np.arange(W), np.arange(H))

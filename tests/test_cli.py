@@ -1,4 +1,4 @@
-"""The command line (SPEC §7) and what it does with bad input (SPEC §9).
+"""The command line (docs/cli.md) and what it does with bad input (docs/errors.md).
 
 Most tests call ``photometria.cli.main([...])`` in this process (the numba kernels are then
 compiled or loaded once); a few run ``python -m photometria`` to see the real exit status and
@@ -120,7 +120,7 @@ def run(capsys, *argv):
 
 
 def assert_error(rc, err, *fragments, file=None, line=None):
-    """Exit 2, no traceback, and the error as one line, last on stderr, in the SPEC §7 format."""
+    """Exit 2, no traceback, and the error as one line, last on stderr, in the docs/cli.md format."""
     assert rc == 2, err
     assert "Traceback" not in err
     lines = err.rstrip("\n").split("\n")
@@ -287,7 +287,7 @@ def test_info_bad_scene_is_an_error(capsys, here):
     assert out == ""
 
 
-# ------------------------------------------------------------------ bad input (SPEC §9)
+# ------------------------------------------------------------------ bad input (docs/errors.md)
 
 def test_missing_scene(capsys, here):
     render_error(capsys, here, "nope.toml", file="nope.toml", says=["no such file"])

@@ -1,4 +1,4 @@
-"""A corpus of valid mesh files in every format and encoding the loaders accept (SPEC §6).
+"""A corpus of valid mesh files in every format and encoding the loaders accept (docs/scene-format.md).
 
 Generated here, with trimesh (as users make them) and numpy (the encodings trimesh does not
 write), from a few source meshes: binary and ASCII PLY (little- and big-endian, float and double

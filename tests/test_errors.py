@@ -1,4 +1,4 @@
-"""Bad input in Python (SPEC §8, §9): one exception type, one line, warnings at the caller's line."""
+"""Bad input in Python (docs/python-api.md, docs/errors.md): one exception type, one line, warnings at the caller's line."""
 
 from __future__ import annotations
 

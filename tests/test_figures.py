@@ -20,7 +20,7 @@ from photometria.cli import main
 from photometria.figures import FIGURES, write_figures
 from photometria.geometry.build import build_object
 
-# SPEC's names and the columns the figures document (docs/figures.md).
+# the docs' names and the columns the figures document (docs/figures.md).
 COLUMNS = {
     "lambert-sum": ["lights", "E_lx"],
     "inverse-square": ["d_m", "E_lx"],

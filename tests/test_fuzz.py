@@ -1,4 +1,4 @@
-"""Fuzzing the command line with bad input (SPEC §7, §9): whatever the scene or mesh file holds,
+"""Fuzzing the command line with bad input (docs/cli.md, docs/errors.md): whatever the scene or mesh file holds,
 ``photometria render`` either writes a finite image and exits 0, or writes nothing and exits 2
 with one ``photometria: error: ...`` line last on stderr. Never an exception, never a hang.
 
@@ -48,7 +48,7 @@ SIZE = ["--width", "16", "--height", "12", "--quiet"]
 
 
 def render_outcome(capsys, scene: Path, *extra) -> int:
-    """Run ``photometria render SCENE -o OUT.pfm`` in-process and check SPEC §7's contract."""
+    """Run ``photometria render SCENE -o OUT.pfm`` in-process and check docs/cli.md's contract."""
     out = scene.parent / "out.pfm"
     if out.exists():
         out.unlink()
@@ -703,7 +703,7 @@ def test_inconsistent_winding_is_tolerated(capsys, tmp_path):
     mixed.write_text(cube_obj(flip=(0, 2, 5)))
     for normals in ("auto", "face"):
         assert render_outcome(capsys, mixed, "--normals", normals) == 0
-    # Surfaces are shaded two-sided (SPEC §1): with face normals a flipped face looks the same.
+    # Surfaces are shaded two-sided (docs/conventions.md): with face normals a flipped face looks the same.
     images = []
     for p in (good, mixed):
         out = tmp_path / f"{p.stem}.pfm"

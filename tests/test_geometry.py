@@ -1,4 +1,4 @@
-"""Primitives, normals, transforms and build_object (SPEC §4, §6)."""
+"""Primitives, normals, transforms and build_object (docs/shading.md, docs/scene-format.md)."""
 
 import math
 import warnings

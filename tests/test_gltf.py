@@ -1,4 +1,4 @@
-"""glTF 2.0 scenes (SPEC §1, §2, §6, §9): nodes, cameras, KHR_lights_punctual lights with their
+"""glTF 2.0 scenes (docs/conventions.md, docs/lights/point.md, docs/scene-format.md, docs/errors.md): nodes, cameras, KHR_lights_punctual lights with their
 units, materials, geometry, the .glb container and bad input.
 
 Files are written here, in tmp_path (JSON with base64 data-URI buffers); the Khronos validator's
@@ -411,7 +411,7 @@ def test_lights_placed_by_their_nodes(tmp_path):
 def test_light_units_end_to_end(tmp_path):
     """A lambert floor (kd = 0.5) under a point light of 40 cd 2 m above with range 4, a spot of
     40 cd at the same place pointing down and a 3 lx sun straight down, seen straight down by a
-    tiny orthographic camera: L = kd/π · (40/2²·(1 − (2/4)⁴) + 40/2² + 3) (SPEC §2, §3)."""
+    tiny orthographic camera: L = kd/π · (40/2²·(1 − (2/4)⁴) + 40/2² + 3) (docs/lights/point.md, docs/models/lambert.md)."""
     g, floor = plane_gltf(base=0.5)
     point = g.light(type="point", intensity=40, range=4)
     spot = g.light(type="spot", intensity=40, spot={"innerConeAngle": 0.1, "outerConeAngle": 0.3})

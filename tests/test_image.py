@@ -1,4 +1,4 @@
-"""Image, tone mapping, sRGB and the PNG/EXR/PFM writers (SPEC §1, §7, §9)."""
+"""Image, tone mapping, sRGB and the PNG/EXR/PFM writers (docs/images.md, docs/cli.md, docs/errors.md)."""
 
 import io
 import os

@@ -1,4 +1,4 @@
-"""Mesh files: OBJ/MTL, PLY, STL, glTF/GLB loading, material mapping and bad input (SPEC §6, §9)."""
+"""Mesh files: OBJ/MTL, PLY, STL, glTF/GLB loading, material mapping and bad input (docs/scene-format.md, docs/errors.md)."""
 
 import base64
 import json

@@ -1,9 +1,9 @@
-"""The raster renderer's pixels against SPEC §2/§3/§5, computed independently in ``reference.py``.
+"""The raster renderer's pixels against docs/lights/point.md, docs/models/lambert.md, docs/renderers/raster.md, computed independently in ``reference.py``.
 
 Every pixel of a plane (normal +Y) seen obliquely, so v varies per pixel, is compared with the
 formula evaluated at the exact hit point of the pixel centre's ray, for every light type and
 falloff, every model, classic and normalized; then Lambert's three laws on the illuminance AOV and
-the AOVs' own contract (SPEC §7).
+the AOVs' own contract (docs/cli.md).
 
 Tolerances: see ``reference.RTOL`` / ``reference.FLOOR`` (1e-4 relative, an absolute floor of 1e-6
 of the output's maximum where a value is ~0) unless a test says otherwise.
@@ -94,7 +94,7 @@ def test_render_stays_callable():
 
 
 def lobe_skip(light, ref, model, p, camera):
-    """p = 0 makes max(0, v·r)^0 a step at v·r = 0 (SPEC §3: 0 where v·r ≤ 0): skip pixels within
+    """p = 0 makes max(0, v·r)^0 a step at v·r = 0 (docs/models/lambert.md: 0 where v·r ≤ 0): skip pixels within
     1e-6 of the step, as for a hard spot edge (the hit point is exact to ~1e-12). Blinn-Phong's
     n·h is > 0 wherever n·l > 0 and n·v > 0, so it has no step on a lit plane."""
     skip = np.zeros(ref["hit"].shape, dtype=bool)
@@ -135,7 +135,7 @@ def test_plane_every_pixel_perspective(light_name, model, p, reflection):
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("light_name", ["point-inverse-square", "spot-soft-exponent", "spot-hard", "directional"])
 def test_plane_every_pixel_orthographic(light_name, model, reflection):
-    """Orthographic camera: v is the constant −forward (SPEC §1), not the direction to the eye."""
+    """Orthographic camera: v is the constant −forward (docs/conventions.md), not the direction to the eye."""
     light = LIGHTS[light_name]
     scene, plane = plane_scene(light, model, reflection, camera=ORTHOGRAPHIC)
     image = render(scene)
@@ -173,7 +173,7 @@ def test_plane_reaching_behind_the_camera(light_name, model):
 def test_scenes_exercise_the_formulas():
     """The light set is not vacuous: the range window is partly 0, partly in (0, 1); a spot's cone
     leaves dark and lit pixels; the soft edge has pixels strictly between 0 and 1. (The reference
-    reads the lights' resolved angles, so SPEC's default inner = outer is checked here.)"""
+    reads the lights' resolved angles, so the docs' default inner = outer is checked here.)"""
     assert LIGHTS["spot-hard"].inner_angle == LIGHTS["spot-hard"].outer_angle == 30.0
     scene, plane = plane_scene(LIGHTS["point-inverse-square"], "lambert", "classic")
     ref = reference_of(scene, plane)
@@ -193,7 +193,7 @@ def test_scenes_exercise_the_formulas():
 
 @pytest.mark.parametrize("light_name", ["point-inverse-square", "spot-soft", "directional"])
 def test_classic_and_normalized_lambert_identical(light_name):
-    """SPEC §3: the 1/π makes classic and normalized Lambert images identical. Tolerance: 1e-6
+    """docs/models/lambert.md: the 1/π makes classic and normalized Lambert images identical. Tolerance: 1e-6
     relative, float32 rounding of the same product taken in another order."""
     a = render(plane_scene(LIGHTS[light_name], "lambert", "classic")[0])
     b = render(plane_scene(LIGHTS[light_name], "lambert", "normalized")[0])
@@ -202,7 +202,7 @@ def test_classic_and_normalized_lambert_identical(light_name):
 
 
 # ----------------------------------------------------------------------------------------------
-# Lambert's three laws, on the illuminance AOV (SPEC §2, §7)
+# Lambert's three laws, on the illuminance AOV (docs/lights/point.md, docs/cli.md)
 
 
 @pytest.mark.parametrize("light_name", ["point-inverse-square", "spot-soft-exponent", "directional"])
@@ -272,7 +272,7 @@ def test_third_law_sixty_degrees_gives_half(how):
 
 
 # ----------------------------------------------------------------------------------------------
-# The AOVs' contract (SPEC §7)
+# The AOVs' contract (docs/cli.md)
 
 
 def busy_scene(samples=1):

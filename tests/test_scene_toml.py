@@ -1,4 +1,4 @@
-"""The TOML scene loader (SPEC §6, §9): every table, its defaults, and each bad input's message."""
+"""The TOML scene loader (docs/scene-format.md, docs/errors.md): every table, its defaults, and each bad input's message."""
 
 import math
 import os
@@ -396,7 +396,7 @@ def test_area_light_keys_follow_its_shape():
 
 
 # ------------------------------------------------------------------------------------------------
-# Ranges (SPEC §9)
+# Ranges (docs/errors.md)
 # ------------------------------------------------------------------------------------------------
 
 def test_negative_intensity_message_is_exact():

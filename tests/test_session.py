@@ -291,6 +291,11 @@ def test_kd_left_at_its_default_ka_follows_it():
     new = scene.with_values({"materials.a.kd": [0.1, 0.2, 0.3], "materials.b.kd": 0.9})
     assert new.materials["a"].ka == (0.1, 0.2, 0.3)
     assert new.materials["b"].ka == (0.1, 0.1, 0.1)
+    # Still the default after other keys change; an explicit ka never follows, even once equal to kd.
+    again = new.with_values({"materials.a.p": 4, "materials.b.kd": 0.1}).with_values(
+        {"materials.a.kd": 0.7, "materials.b.kd": 0.6})
+    assert again.materials["a"].ka == (0.7, 0.7, 0.7)
+    assert again.materials["b"].ka == (0.1, 0.1, 0.1)
 
 
 def test_a_light_can_change_type():

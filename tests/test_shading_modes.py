@@ -1,5 +1,5 @@
 """Flat, Gouraud and Phong shading, face and vertex normals, two-sided shading and pixel samples
-(SPEC §1, §4, §5) against the independent reference in ``reference.py``.
+(docs/conventions.md, docs/shading.md, docs/renderers/raster.md) against the independent reference in ``reference.py``.
 
 Tolerances: ``reference.RTOL`` / ``reference.FLOOR`` (1e-4 relative, a floor of 1e-6 of the
 output's maximum for values ~0) unless a test says otherwise. Pixels whose centre ray passes
@@ -192,7 +192,7 @@ def test_vertex_normals_give_the_interpolated_normal():
 
 
 # ----------------------------------------------------------------------------------------------
-# Two-sided shading (SPEC §1)
+# Two-sided shading (docs/conventions.md)
 
 PLANE_ABOVE_CAMERA = pm.Camera(position=(0.0, 2.0, 4.0), look_at=(0.0, 0.0, 0.3), fov=50.0)
 PLANE_BELOW_CAMERA = pm.Camera(position=(0.2, -2.0, 3.0), look_at=(0.0, 0.0, 0.0), fov=55.0)
@@ -252,7 +252,7 @@ def test_light_on_the_other_side_contributes_nothing(light_name, side, shading, 
 
 
 # ----------------------------------------------------------------------------------------------
-# Pixel samples (SPEC §5): a box filter over the pixel square
+# Pixel samples (docs/renderers/raster.md): a box filter over the pixel square
 
 def test_samples_average_a_constant_to_itself():
     """A uniformly lit plane (directional light, Lambert: the radiance is the same everywhere)

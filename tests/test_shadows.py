@@ -1,4 +1,4 @@
-"""Exact shadows toward point, spot and directional lights (SPEC §4): a known occluder, no acne,
+"""Exact shadows toward point, spot and directional lights (docs/shading.md): a known occluder, no acne,
 no light leaks, and ``shadows = false``, against the independent reference in ``reference.py``.
 
 Where a pixel is "lit" the test demands it equal the render with shadows off *exactly*: both

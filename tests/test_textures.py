@@ -233,7 +233,7 @@ def test_flat_and_gouraud_shading_use_the_texture(tmp_path):
 
 @pytest.mark.filterwarnings("ignore:.*map_Kd options")
 def test_a_missing_map_kd_file_is_an_error(tmp_path):
-    """A missing file is bad input (SPEC §9); it used to be only a warning, easy to miss."""
+    """A missing file is bad input (docs/errors.md); it used to be only a warning, easy to miss."""
     obj = quad_files(tmp_path, mtl_extra="Kd 0.3 0.6 0.9\n", texture="nowhere.png")
     with pytest.raises(PhotometriaError, match="map_Kd texture 'nowhere.png' not found") as e:
         load_mesh(obj)

@@ -15,7 +15,7 @@ from .scene import (AmbientLight, AreaLight, Camera, DirectionalLight, Material,
 
 
 def load_scene(path, **options):
-    """Read a scene: a ``.toml`` file (SPEC §6), a glTF file with its cameras and lights, or a bare
+    """Read a scene: a ``.toml`` file (docs/scene-format.md), a glTF file with its cameras and lights, or a bare
     mesh (``ground=True`` adds a floor). Raises PhotometriaError on bad input."""
     from .io.load import load_any
     unknown = sorted(set(options) - {"ground", "width", "height"})

@@ -1,4 +1,4 @@
-"""The ``photometria`` command (SPEC §7): ``render``, ``info`` and ``--version``.
+"""The ``photometria`` command (docs/cli.md): ``render``, ``info`` and ``--version``.
 
 A thin layer over the library: parse flags, load, render, save. Bad input of any kind ends in
 exit status 2 and one line ``photometria: error: FILE[:LINE]: what is wrong (what was expected)``

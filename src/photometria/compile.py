@@ -23,7 +23,7 @@ from .shading.texture import pack_textures
 
 @dataclass
 class PackedCamera:
-    """Camera basis and projection as plain floats (SPEC §5)."""
+    """Camera basis and projection as plain floats (docs/conventions.md)."""
 
     eye: np.ndarray
     forward: np.ndarray

@@ -1,8 +1,8 @@
 """The one exception type of photometria, and its warnings.
 
-Every check of bad input (SPEC §9) raises :class:`PhotometriaError`. It carries the file, the line
+Every check of bad input (docs/errors.md) raises :class:`PhotometriaError`. It carries the file, the line
 and the key where the problem is, so that the command line can print the one-line message of
-SPEC §7: ``photometria: error: FILE[:LINE]: what is wrong (what was expected)``.
+docs/errors.md: ``photometria: error: FILE[:LINE]: what is wrong (what was expected)``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The rendered image, its tone mapping and sRGB encoding, and saving it (SPEC §1, §7, §8).
+"""The rendered image, its tone mapping and sRGB encoding, and saving it (docs/images.md, docs/cli.md, docs/python-api.md).
 
 A renderer's output is linear radiance in nits (cd/m²) per RGB channel. EXR and PFM files hold it
 unchanged; a PNG shows it through ``exposure`` (EV) and a tone map, then the sRGB curve of
@@ -66,7 +66,7 @@ def aov_path(path, name: str) -> Path:
 
 
 def _check_output_values(name: str, a: np.ndarray) -> None:
-    """NaN never reaches an output, nor infinity except a depth's +inf (SPEC §9).
+    """NaN never reaches an output, nor infinity except a depth's +inf (docs/errors.md).
 
     Renderers guarantee this, so a violation is a bug (RuntimeError), not bad input.
     """

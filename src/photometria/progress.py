@@ -1,4 +1,4 @@
-"""A progress bar on stderr for renders longer than about a second (only on a terminal, SPEC §7)."""
+"""A progress bar on stderr for renders longer than about a second (only on a terminal, docs/cli.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""From a scene Object to world-space triangle meshes with their shading normals (SPEC §4, §6).
+"""From a scene Object to world-space triangle meshes with their shading normals (docs/shading.md, docs/scene-format.md).
 
 Order of work: the object's triangles (a built-in shape, a mesh file's parts, or arrays given in
 code) are placed in the world first, and the normals a policy has to compute (face normals,
@@ -101,7 +101,7 @@ def build_object(obj: Object, scene, normals_override: Optional[str] = None) -> 
 
     ``normals_override`` ("face" | "vertex" | "auto", e.g. from ``--normals``) replaces
     ``obj.normals``. Materials: the object's (``scene.material_of(obj)``) wins over the file's own,
-    then ``Material()``. Raises PhotometriaError for bad mesh data (SPEC §9).
+    then ``Material()``. Raises PhotometriaError for bad mesh data (docs/errors.md).
     """
     mode = obj.normals if normals_override is None else one_of(normals_override, NORMALS, "normals", key="normals")
     M = object_matrix(obj.translate, obj.rotate, obj.scale)

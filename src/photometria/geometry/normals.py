@@ -1,4 +1,4 @@
-"""Face and vertex normals of triangle meshes (SPEC §4): face, vertex and crease-split normals.
+"""Face and vertex normals of triangle meshes (docs/shading.md): face, vertex and crease-split normals.
 
 All functions take ``V`` (N, 3) float positions and ``F`` (M, 3) integer vertex indices of
 counter-clockwise triangles, and are vectorized (numpy) or compiled (numba): a million triangles

@@ -1,4 +1,4 @@
-"""The built-in shapes of SPEC §6, as indexed triangle meshes with exact normals.
+"""The built-in shapes of docs/scene-format.md, as indexed triangle meshes with exact normals.
 
 Every function returns ``(vertices, faces, normals)``: vertices (N, 3) float64 in metres, faces
 (M, 3) int64, normals (N, 3) float64 unit. Shapes are centred at the origin, Y is up, and every

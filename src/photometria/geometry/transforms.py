@@ -1,4 +1,4 @@
-"""Object transforms (SPEC §6): scale, then rotate about X, Y, Z (degrees), then translate.
+"""Object transforms (docs/scene-format.md): scale, then rotate about X, Y, Z (degrees), then translate.
 
 Matrices are 4×4 float64 acting on column vectors, ``p' = M @ [p, 1]``.
 """

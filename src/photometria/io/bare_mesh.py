@@ -1,4 +1,4 @@
-"""A scene around a bare mesh file: an automatic camera and a key/fill/rim light rig (SPEC §7).
+"""A scene around a bare mesh file: an automatic camera and a key/fill/rim light rig (docs/cli.md).
 
 The camera looks at the centre of the mesh's bounding sphere from the front, a little above and to
 the right, at the distance where the sphere fills about 80% of the smaller image side. The rig is

@@ -1,5 +1,5 @@
 """glTF 2.0 scenes and meshes (``.gltf``, ``.glb``): nodes, cameras, ``KHR_lights_punctual``
-lights, triangle geometry and materials (SPEC §1, §2, §6, §9).
+lights, triangle geometry and materials (docs/conventions.md, docs/lights/point.md, docs/scene-format.md, docs/errors.md).
 
 - :func:`load_gltf_scene` ``(path, width=None, height=None, ground=False) -> Scene``: the whole
   file as a scene (``photometria render scene.glb``).
@@ -20,17 +20,17 @@ idiom), and skipped. glTF units are metres, +Y up, as photometria's.
 **Cameras.** The first camera in node order (the lowest node index in the scene) is used; it
 looks along its node's −Z with +Y up. Perspective ``yfov`` (radians) → ``fov`` (degrees,
 vertical); orthographic ``ymag`` → ``Camera(projection="orthographic", height=2·ymag)``. Image
-size (SPEC §6): ``width``/``height`` given are used as they are, keeping the vertical field of
+size (docs/scene-format.md): ``width``/``height`` given are used as they are, keeping the vertical field of
 view (so both override the camera's aspect ratio); a missing one follows the camera's
 ``aspectRatio`` (orthographic: ``xmag/ymag``) from a width of 640, or takes the usual default
 (640 × 480) when the camera gives none. ``znear``/``zfar`` are not used (no clipping planes).
 Without a camera in the scene, the automatic camera of a bare mesh frames the geometry
 (:mod:`photometria.io.bare_mesh`).
 
-**Lights** (``KHR_lights_punctual``, photometric units as SPEC §1): ``point`` → PointLight,
+**Lights** (``KHR_lights_punctual``, photometric units as docs/conventions.md): ``point`` → PointLight,
 ``spot`` → SpotLight (``intensity`` in candela), ``directional`` → DirectionalLight (lux);
 ``color`` (default [1, 1, 1]), ``intensity`` (default 1). ``range`` → ``range``: the falloff is
-glTF's inverse square times ``clamp(1 − (d/range)⁴, 0, 1)``, exactly SPEC §2's. A directional
+glTF's inverse square times ``clamp(1 − (d/range)⁴, 0, 1)``, exactly as docs/lights/point.md has it. A directional
 light's ``range`` is ignored with a warning. Spot ``innerConeAngle`` (default 0) and
 ``outerConeAngle`` (default π/4), radians in [0, π/2], → ``inner_angle``/``outer_angle``
 (degrees), with glTF's smooth ``t²`` fade between them; inner > outer is an error (inner = outer
@@ -42,7 +42,7 @@ glTF has no ambient light; a file with lights gets none.
 **Materials** (``pbrMetallicRoughness``) become the lecture's models:
 
 - A material that gives neither ``metallicFactor`` nor ``roughnessFactor`` is ``"lambert"``
-  with ``kd`` = ``baseColorFactor`` (SPEC §6's "base colour → kd": such files nearly always mean
+  with ``kd`` = ``baseColorFactor`` (docs/scene-format.md: "base colour → kd": such files nearly always mean
   a plain colour, although glTF's defaults would make them a rough metal).
 - Otherwise, with base colour b, metallic m (default 1) and roughness r (default 1), as glTF's
   BRDF approximates: ``"blinn-phong"`` with ``kd = b·(1 − m)``, ``ks = 0.04·(1 − m) + b·m``
@@ -88,7 +88,7 @@ from .meshes import check_vertices
 
 __all__ = ["load_gltf_scene", "gltf_mesh_parts", "read_gltf", "gltf_lights", "pbr_material", "GltfDocument"]
 
-LIMIT = 1e15  # SPEC §9
+LIMIT = 1e15  # docs/errors.md
 LIGHTS_EXT = "KHR_lights_punctual"
 EMISSIVE_EXT = "KHR_materials_emissive_strength"
 # Extensions this loader reads, or whose absence changes nothing it renders.
@@ -955,7 +955,7 @@ def image_size(width, height, aspect):
 
 def load_gltf_scene(path, width=None, height=None, ground=False) -> Scene:
     """A glTF 2.0 file as a Scene: its geometry, first camera and punctual lights (the mapping is
-    in the module docstring). ``width``/``height`` set the image size (SPEC §6); ``ground`` adds
+    in the module docstring). ``width``/``height`` set the image size (docs/scene-format.md); ``ground`` adds
     the ground plane of a bare mesh. Raises PhotometriaError on bad input."""
     from .bare_mesh import auto_camera, mesh_scene
     from .meshes import load_mesh

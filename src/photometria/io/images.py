@@ -1,7 +1,7 @@
 """Image files: PNG (8-bit sRGB), OpenEXR and PFM (32-bit float, linear), written atomically.
 
 Every writer goes through :func:`atomic_write`: the bytes go to a temporary file in the output's
-own folder and are renamed over the output only once complete (SPEC §7), so a reader never sees
+own folder and are renamed over the output only once complete (docs/errors.md), so a reader never sees
 a half-written file and a failure leaves nothing behind. Arrays are row 0 = top of the image.
 """
 

@@ -1,7 +1,7 @@
-"""Mesh files: ``.obj`` (with its ``.mtl``), ``.ply``, ``.stl``, ``.glb`` and ``.gltf`` (SPEC §6, §9).
+"""Mesh files: ``.obj`` (with its ``.mtl``), ``.ply``, ``.stl``, ``.glb`` and ``.gltf`` (docs/scene-format.md, docs/errors.md).
 
 :func:`load_mesh` returns one :class:`MeshPart` per material (OBJ) or per placed primitive (glTF),
-with the triangles checked as SPEC §9 asks: a missing or unreadable file, a NaN or infinite
+with the triangles checked as docs/errors.md asks: a missing or unreadable file, a NaN or infinite
 vertex, a face index out of range and a mesh with no valid triangle raise
 :class:`PhotometriaError` naming the file; degenerate triangles (zero area or a repeated index)
 are dropped with a warning. :func:`clean_mesh` is that check, shared with meshes built in code.
@@ -50,7 +50,7 @@ from ..scene.material import Material
 
 FORMATS = (".obj", ".ply", ".stl", ".glb", ".gltf")
 _EXPECTED_FORMAT = "a .obj, .ply, .stl, .glb or .gltf file"
-LIMIT = 1e15  # SPEC §9: no coordinate beyond this magnitude
+LIMIT = 1e15  # docs/errors.md: no coordinate beyond this magnitude
 
 
 @dataclass
@@ -144,7 +144,7 @@ def _compact(V, F, N, UV=None):
 
 def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_empty: bool = False,
                number_faces: bool = True, uvs=None):
-    """Check a triangle mesh as SPEC §9 asks and drop its degenerate triangles.
+    """Check a triangle mesh as docs/errors.md asks and drop its degenerate triangles.
 
     Returns ``(V (N,3) float64, F (M,3) int64, N (N,3) unit float64 or None, dropped)``, with
     vertices that no remaining face uses removed (the others keep their order). Raises
@@ -201,7 +201,7 @@ def clean_mesh(vertices, faces, normals=None, *, source=None, key=None, allow_em
 
 
 def warn_dropped(source, dropped: int) -> None:
-    """The one warning for a mesh's degenerate triangles (SPEC §9)."""
+    """The one warning for a mesh's degenerate triangles (docs/errors.md)."""
     if dropped:
         warn(f"{source}: dropped {_plural(dropped, 'degenerate triangle')}")
 
@@ -209,7 +209,7 @@ def warn_dropped(source, dropped: int) -> None:
 # --------------------------------------------------------------------------- entry point
 
 def load_mesh(path) -> list[MeshPart]:
-    """Read a mesh file into its parts (see the module docstring), checked as SPEC §9 asks.
+    """Read a mesh file into its parts (see the module docstring), checked as docs/errors.md asks.
 
     Every returned part has at least one triangle. Raises PhotometriaError with ``file=path`` on
     bad input; warns (PhotometriaWarning) about dropped degenerate triangles, a missing MTL file

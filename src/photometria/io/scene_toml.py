@@ -1,7 +1,7 @@
-"""The TOML scene file of SPEC §6: ``load_scene(path)`` and ``parse_scene(text, path)``.
+"""The TOML scene file of docs/scene-format.md: ``load_scene(path)`` and ``parse_scene(text, path)``.
 
 Tables: ``[camera]``, ``[render]``, ``[ambient]``, ``[[lights]]`` (``type = "point" | "spot" |
-"directional" | "area"``), ``[materials.NAME]`` and ``[[objects]]``. Every problem (SPEC §9) is a
+"directional" | "area"``), ``[materials.NAME]`` and ``[[objects]]``. Every problem (docs/errors.md) is a
 :class:`PhotometriaError` carrying the scene file, the line of the offending key and the key itself,
 written as a user reads the file: ``lights[2].intensity`` is the ``intensity`` of the *second*
 ``[[lights]]`` table (indices are 1-based), ``materials.shiny.kd``, ``camera.fov``.
@@ -501,7 +501,7 @@ def parse_scene(text: str, path="<string>") -> Scene:
 
 
 def load_scene(path) -> Scene:
-    """Read and validate a ``.toml`` scene file (SPEC §6); bad input raises PhotometriaError."""
+    """Read and validate a ``.toml`` scene file (docs/scene-format.md); bad input raises PhotometriaError."""
     p = Path(path)
     try:
         raw = p.read_bytes()

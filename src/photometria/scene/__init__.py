@@ -1,4 +1,4 @@
-"""The user-facing scene model: frozen dataclasses that validate themselves (SPEC §1–§4, §6, §8)."""
+"""The user-facing scene model: frozen dataclasses that validate themselves (docs/conventions.md, docs/scene-format.md, docs/python-api.md)."""
 
 from .camera import Camera
 from .lights import AmbientLight, AreaLight, DirectionalLight, PointLight, SpotLight

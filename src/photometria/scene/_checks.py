@@ -1,4 +1,4 @@
-"""Checks shared by the scene classes: numbers, vectors, colours (SPEC §9).
+"""Checks shared by the scene classes: numbers, vectors, colours (docs/errors.md).
 
 Each raises :class:`PhotometriaError` naming the key; the TOML loader adds the file and line.
 """
@@ -11,7 +11,7 @@ from numbers import Real
 
 from ..errors import PhotometriaError, one_of
 
-LIMIT = 1e15  # SPEC §9: a number beyond this magnitude is rejected
+LIMIT = 1e15  # docs/errors.md: a number beyond this magnitude is rejected
 
 
 def number(value, key: str, *, lo=None, hi=None, lo_open=False, hi_open=False, integer=False) -> float:

@@ -1,4 +1,4 @@
-"""The pinhole (perspective) and orthographic camera of SPEC §5."""
+"""The pinhole (perspective) and orthographic camera of docs/conventions.md."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ class Camera:
     """A camera at ``position`` (m) looking at ``look_at`` (m).
 
     ``fov`` is the vertical field of view in degrees (perspective); ``height`` the vertical extent
-    of the view in metres (orthographic). Basis (SPEC §5): forward f = normalize(look_at − position),
+    of the view in metres (orthographic). Basis (docs/conventions.md): forward f = normalize(look_at − position),
     right r = normalize(f × up), true up u = r × f.
     """
 

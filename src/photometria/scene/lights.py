@@ -1,4 +1,4 @@
-"""Light sources of SPEC §2, in photometric units (as glTF KHR_lights_punctual).
+"""Light sources (docs/lights/point.md, spot.md, directional.md, area.md, ambient.md), in photometric units (as glTF KHR_lights_punctual).
 
 Point and spot ``intensity`` is in candela (cd), directional in lux (lx), area and ambient radiance
 in nits (cd/m²). ``color`` is a linear RGB factor multiplying the intensity.
@@ -37,7 +37,7 @@ def _range(value):
 
 @dataclass(frozen=True)
 class AmbientLight:
-    """Constant radiance ca = color·intensity (nits) from every direction (SPEC §2)."""
+    """Constant radiance ca = color·intensity (nits) from every direction (docs/lights/ambient.md)."""
 
     color: tuple = (1.0, 1.0, 1.0)
     intensity: float = 1.0

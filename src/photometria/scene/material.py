@@ -1,4 +1,4 @@
-"""Materials: the reflection models of SPEC §3 and their coefficients."""
+"""Materials: the reflection models (docs/models/lambert.md, phong.md, blinn-phong.md) and their coefficients."""
 
 from __future__ import annotations
 
@@ -37,6 +37,8 @@ class Material:
         s = object.__setattr__
         s(self, "model", choice(self.model, "model", MODELS))
         s(self, "kd", color(self.kd, "kd"))
+        # Whether ka was left to default to kd: a kd set later by path (docs/parameters.md) moves it too.
+        s(self, "_ka_follows_kd", self.ka is None)
         s(self, "ka", self.kd if self.ka is None else color(self.ka, "ka"))
         s(self, "ks", color(self.ks, "ks"))
         s(self, "p", number(self.p, "p", lo=0))

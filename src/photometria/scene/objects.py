@@ -1,4 +1,4 @@
-"""Objects: a built-in shape or a mesh, with a material, a transform and a normals policy (SPEC §4, §6)."""
+"""Objects: a built-in shape or a mesh, with a material, a transform and a normals policy (docs/shading.md, docs/scene-format.md)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from ._checks import choice, integer, number, vec3
 from .material import Material
 
 SHAPES = ("sphere", "cube", "plane", "cylinder", "torus")
-# Each shape's size keys and defaults (SPEC §6).
+# Each shape's size keys and defaults (docs/scene-format.md).
 SHAPE_PARAMS = {
     "sphere": {"radius": 1.0, "segments": 64},
     "cube": {"size": 1.0},
@@ -39,7 +39,7 @@ def _frozen(a, dtype) -> np.ndarray:
 class Object:
     """One thing in the scene: exactly one of ``shape``, ``mesh`` (a file) or ``vertices``+``faces``.
 
-    ``shape`` takes its size keys in ``params`` (SPEC §6, e.g. ``{"radius": 1}``; lengths in metres).
+    ``shape`` takes its size keys in ``params`` (docs/scene-format.md, e.g. ``{"radius": 1}``; lengths in metres).
     ``mesh`` is a path (relative paths are resolved against the scene file's folder).
     ``vertices`` (N×3, m) and ``faces`` (M×3 indices) build a mesh in code; ``vertex_normals``
     (N×3) and ``uvs`` (N×2 texture coordinates, for a material with a ``kd_texture``; (0, 0) is

@@ -115,10 +115,14 @@ def _replace(obj, key: str, value, path: str):
 def _set_material(m: Material, key: str, value, path: str) -> Material:
     if key not in MATERIAL_KEYS:
         raise _unknown("material key", key, MATERIAL_KEYS, path)
-    if key == "kd" and m.ka == m.kd:
-        # ka left at its default (equal to kd) follows kd, as it would in a scene file.
-        new = _replace(m, "kd", value, path)
-        return dataclasses.replace(new, ka=new.kd)
+    if key != "ka" and getattr(m, "_ka_follows_kd", False):
+        # ka left to its default stays the default: it follows kd, as in a scene file without ka.
+        try:
+            return dataclasses.replace(m, **{key: value, "ka": None})
+        except PhotometriaError as e:
+            if e.key is None:
+                e.key = key
+            raise e.located(key_prefix=path.rsplit(".", 1)[0])
     return _replace(m, key, value, path)
 
 

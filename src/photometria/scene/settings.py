@@ -1,4 +1,4 @@
-"""The ``[render]`` table: image size, renderer, shading and output settings (SPEC §6)."""
+"""The ``[render]`` table: image size, renderer, shading and output settings (docs/scene-format.md)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ class RenderSettings:
         s(self, "samples", integer(self.samples, "samples", lo=1, hi=1024))
         s(self, "spp", integer(self.spp, "spp", lo=1, hi=1 << 20))
         s(self, "max_depth", integer(self.max_depth, "max_depth", lo=0, hi=1024))
-        s(self, "seed", integer(self.seed, "seed", lo=0, hi=1e15))  # the limit of every number (SPEC §9)
+        s(self, "seed", integer(self.seed, "seed", lo=0, hi=1e15))  # the limit of every number (docs/errors.md)
         s(self, "background", color(self.background, "background"))
         s(self, "exposure", number(self.exposure, "exposure", lo=-64, hi=64))
         s(self, "tonemap", choice(self.tonemap, "tonemap", TONEMAPS))
