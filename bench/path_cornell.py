@@ -177,6 +177,84 @@ class MitsubaServer:
         self.tmp.cleanup()
 
 
+def control_speedup(threads):
+    """Wall-clock speed-up of a trivially parallel numba loop from 1 to ``threads`` threads, now:
+    what the machine's load leaves for any threaded code (about ``threads`` on an idle machine)."""
+    import threading
+    import numpy as np
+    from numba import njit
+
+    @njit(nogil=True, cache=False)
+    def spin(n, out):
+        s = 0.0
+        for r in range(n):
+            s += np.sqrt(r * 1.0001)
+        out[0] = s
+
+    def run(nt, n=40_000_000):
+        outs = [np.zeros(1) for _ in range(nt)]
+        ths = [threading.Thread(target=spin, args=(n // nt, outs[i])) for i in range(nt)]
+        t0 = time.perf_counter()
+        for t in ths:
+            t.start()
+        for t in ths:
+            t.join()
+        return time.perf_counter() - t0
+
+    run(1, 10)
+    return run(1) / run(threads)
+
+
+def _schedstat():
+    """Per thread of this process: (seconds running, seconds waiting for a CPU) from Linux's
+    /proc/self/task/*/schedstat; {} elsewhere."""
+    out = {}
+    base = "/proc/self/task"
+    if not os.path.isdir(base):
+        return out
+    for tid in os.listdir(base):
+        try:
+            with open(f"{base}/{tid}/schedstat") as f:
+                run, wait, _ = f.read().split()
+            out[tid] = (int(run) / 1e9, int(wait) / 1e9)
+        except (OSError, ValueError):
+            pass
+    return out
+
+
+def scheduled(fn):
+    """Run ``fn()`` and watch its threads: returns (its result, [(running s, waiting s, blocked s)]
+    per thread that worked for more than a tenth of the time). A thread that is neither running
+    nor waiting for a CPU is blocked (a lock, I/O): parallel code that scales has none."""
+    import threading
+    samples, done = [], threading.Event()
+
+    def watch():
+        while not done.is_set():
+            samples.append((time.perf_counter(), _schedstat()))
+            time.sleep(0.02)
+
+    w = threading.Thread(target=watch)
+    w.start()
+    try:
+        result = fn()
+    finally:
+        done.set()
+        w.join()
+    first, last = {}, {}
+    for t, snap in samples:
+        for tid, v in snap.items():
+            first.setdefault(tid, (t, v))
+            last[tid] = (t, v)
+    rows = []
+    for tid, (t0, (r0, q0)) in first.items():
+        t1, (r1, q1) = last[tid]
+        run, wait = r1 - r0, q1 - q0
+        if str(tid) != str(w.native_id) and run > 0.1 * max(t1 - t0, 1e-9):
+            rows.append((run, wait, max(0.0, (t1 - t0) - run - wait)))
+    return result, rows
+
+
 def median(xs):
     xs = sorted(xs)
     n = len(xs)
@@ -204,7 +282,7 @@ def bench(name, scene, ref, args, render, np):
     variants = args.mitsuba_variants if (name == "mitsuba" and args.mitsuba_python) else []
     for spp in args.spp:
         servers = [MitsubaServer(args, v, spp) for v in variants]
-        p_sec, p_err, p_cpu, s1_sec, s1_cpu, p_mean = [], [], [], [], [], []
+        p_sec, p_err, p_cpu, s1_sec, s1_cpu, p_mean, control, sched = [], [], [], [], [], [], [], []
         m_mean = {v: [] for v in variants}
         m_sec = {v: [] for v in variants}
         m_err = {v: [] for v in variants}
@@ -213,7 +291,9 @@ def bench(name, scene, ref, args, render, np):
         stats = {}
         try:
             for r in range(args.repeat):
-                rgb, sec, cpu, stats = pm_.render(spp, r, args.threads)
+                (rgb, sec, cpu, stats), workers = scheduled(lambda: pm_.render(spp, r, args.threads))
+                if workers:
+                    sched.append(workers)
                 p_sec.append(sec)
                 p_cpu.append(cpu)
                 p_err.append(rmse(rgb, ref, np))
@@ -222,6 +302,7 @@ def bench(name, scene, ref, args, render, np):
                     _rgb1, sec1, cpu1, _ = pm_.render(spp, r, 1)
                     s1_sec.append(sec1)
                     s1_cpu.append(cpu1)
+                    control.append(control_speedup(args.threads))
                 for srv in servers:
                     img, msec = srv.render(spp, r, np)
                     e = rmse(img, ref, np)
@@ -240,11 +321,21 @@ def bench(name, scene, ref, args, render, np):
             summary.append(f"[{name} {spp} spp] 1 → {args.threads} threads: wall-clock speed-up "
                            f"{median([a / b for a, b in zip(s1_sec, p_sec)]):.2f}×, CPU time "
                            f"{median(p_cpu) / median(s1_cpu):.2f}× the 1-thread render's "
-                           f"(1.00 = no parallel overhead)")
+                           f"(1.00 = no parallel overhead); in the same rounds a trivially parallel "
+                           f"numba loop scales {median(control):.2f}× (what the machine's load leaves)")
         ref_mean = float(np.mean(ref, dtype=np.float64))
         means = f"photometria {median(p_mean) / ref_mean - 1:+.2%}" + "".join(
             f", mitsuba {v} {median(m_mean[v]) / ref_mean - 1:+.2%}" for v in variants)
         summary.append(f"[{name} {spp} spp] image mean against the reference's ({ref_mean:.5f}): {means}")
+        if sched and s1_cpu:
+            # On an idle machine the render would take about as long as its busiest worker runs.
+            busiest = [max(w[0] for w in ws) for ws in sched]
+            blocked = median([sum(w[2] for w in ws) / max(sum(w[0] + w[1] + w[2] for w in ws), 1e-9) for ws in sched])
+            waiting = median([sum(w[1] for w in ws) / max(sum(w[0] + w[1] + w[2] for w in ws), 1e-9) for ws in sched])
+            summary.append(f"[{name} {spp} spp] {args.threads} threads, from the scheduler: the working threads "
+                           f"waited for a CPU {waiting:.0%} of their time and were blocked {blocked:.0%}; the "
+                           f"1-thread render's CPU time over the busiest thread's running time, the speed-up an "
+                           f"idle machine would give: {median([c / b for c, b in zip(s1_cpu, busiest)]):.2f}×")
         for v in variants:
             rows.append(row(f"mitsuba {v}", name, spp, m_sec[v], m_err[v], ref, npix, np))
             summary.append(f"[{name} {spp} spp] photometria / mitsuba {v}: {median(ratios[v]):.2f}× the samples per "

@@ -1,4 +1,4 @@
-"""The path tracer (SPEC §5 ``path``) against closed forms, the raster renderer and its own rules.
+"""The path tracer (docs/renderers/path.md) against closed forms, the raster renderer and its own rules.
 
 Statistical checks state their errors: the renderer's ``variance`` AOV is the variance of each
 pixel's mean (per channel); pixels are independent, so the standard error of an average over

@@ -8,7 +8,7 @@
   (as Mitsuba's χ² test does); failed samples form one more cell, expecting N × (1 − ∫pdf).
 * The pdfs integrate to 1 (or to 1 − the failure probability).
 * Energy: the normalized BRDFs' albedo ∫ f·cos θ dω ≤ 1 where kd + ks ≤ 1, and the specular
-  lobes' normalization factors make the lobe integrate to exactly 1 at normal incidence (SPEC §3).
+  lobes' normalization factors make the lobe integrate to exactly 1 at normal incidence (docs/models/normalized.md).
 """
 
 from __future__ import annotations
@@ -343,7 +343,7 @@ def test_pdfs_integrate_to_one():
 
 
 # ----------------------------------------------------------------------------------------------
-# Energy of the normalized BRDFs (SPEC §3)
+# Energy of the normalized BRDFs (docs/models/normalized.md)
 
 
 def hemisphere_grid(nz=1500, nphi=720):
@@ -387,7 +387,7 @@ def test_albedo_at_most_one_when_kd_plus_ks_at_most_one(model, p_exp):
 
 
 # ----------------------------------------------------------------------------------------------
-# Uniform area sampling of the area lights (SPEC §2)
+# Uniform area sampling of the area lights (docs/lights/area.md)
 
 
 def _light(**kw):

@@ -1,4 +1,4 @@
-"""The path tracer (SPEC §5 ``path``): an unbiased Monte Carlo solution of the rendering equation.
+"""The path tracer (docs/renderers/path.md): an unbiased Monte Carlo solution of the rendering equation.
 
 Kajiya (1986) writes the radiance leaving x toward v as emission plus the reflected integral
 
@@ -28,7 +28,7 @@ Estimator at each path vertex x (k-th surface hit, k = 1 for the camera ray's):
 ``max_depth`` d is the most reflections on a path: vertices k ≤ d reflect, so d = 0 shows
 emitters (and the background) only, d = 1 is direct light.
 
-Shading follows SPEC §1 and §4 as Phong shading does: the interpolated, renormalized vertex
+Shading follows docs/conventions.md and docs/shading.md as Phong shading does: the interpolated, renormalized vertex
 normal (the face normal where ``normals = "face"``), both flipped where the geometric normal
 faces away from the incoming ray; rays leave the surface 1e-5 × the scene's size off it along the
 geometric normal, on the side they go to.
@@ -157,7 +157,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
         sample = s0 + p // npix
         pk = pixel_key(seed, q)
         key = sample_key(pk, sample)
-        # The camera ray, jittered over the pixel square (SPEC §5): perspective through
+        # The camera ray, jittered over the pixel square (docs/conventions.md): perspective through
         # ((2(i+ξ)/W − 1)·t·W/H, (1 − 2(j+ξ')/H)·t) at distance 1; orthographic from
         # eye + x·h·W/H·right + y·h·up along forward, h the half height.
         i = q % W
@@ -239,7 +239,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
             x1 = P[a, 1] + u * (P[b, 1] - P[a, 1]) + v * (P[c, 1] - P[a, 1])
             x2 = P[a, 2] + u * (P[b, 2] - P[a, 2]) + v * (P[c, 2] - P[a, 2])
             # Shading normal as Phong shading: interpolated and renormalized; two-sided by the
-            # geometric normal against the direction toward the viewer (SPEC §1).
+            # geometric normal against the direction toward the viewer (docs/conventions.md).
             wa = 1.0 - u - v
             n0 = wa * N[a, 0] + u * N[b, 0] + v * N[c, 0]
             n1 = wa * N[a, 1] + u * N[b, 1] + v * N[c, 1]

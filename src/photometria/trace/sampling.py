@@ -8,7 +8,7 @@ passed as three floats (numba kernels never build small arrays in the inner loop
   Willems 1994), α the angle between l and r.
 * ``blinn_half_dir``: the halfway vector h about n with pdf_h (p+1)/(2π)·cos^p θ_h; the reflected
   l = 2(v·h)h − v then has pdf_l = pdf_h/(4 v·h) (the Jacobian of the reflection).
-* ``sample_brdf`` / ``brdf_pdf``: the normalized BRDFs of SPEC §3 as a one-sample mixture: the
+* ``sample_brdf`` / ``brdf_pdf``: the normalized BRDFs (docs/models/normalized.md) as a one-sample mixture: the
   diffuse lobe with probability ∝ luminance(kd), the specular lobe ∝ luminance(ks); the pdf of a
   direction is the mixture's (both lobes' pdfs weighted), which is what the estimator and the MIS
   weights use (Veach 1995, the one-sample model).
@@ -191,7 +191,7 @@ def brdf_pdf(mat, n0, n1, n2, v0, v1, v2, l0, l1, l2):
 
 @njit(cache=True)
 def sample_brdf(mat, n0, n1, n2, v0, v1, v2, u_lobe, u1, u2):
-    """Sample a direction l for the normalized BRDF of ``mat`` (SPEC §3) at shading normal n, view v.
+    """Sample a direction l for the normalized BRDF of ``mat`` (docs/models/normalized.md) at shading normal n, view v.
 
     Returns (l0, l1, l2, pdf, ok): the diffuse lobe with probability ∝ luminance(kd), the
     specular lobe ∝ luminance(ks); pdf is the mixture's (``brdf_pdf``), as the one-sample MIS
