@@ -787,9 +787,9 @@ def test_readme_renders_are_ignored_by_git():
         root_patterns = [p.strip()[1:] for p in f if p.strip().startswith("/") and "/" not in p.strip()[1:]]
     outputs = []
     for command in list(_shell_lines(_readme())) + [m for m in re.findall(r"`(photometria render [^`]*)`", _readme())]:
+        if not command.startswith("photometria render") or "[" in command:
+            continue  # other commands (sweep lines continue with a backslash, which shlex refuses)
         words = shlex.split(command)
-        if words[:2] != ["photometria", "render"] or "[" in command:
-            continue
         if "-o" in words:
             outputs.append(words[words.index("-o") + 1])
         else:
