@@ -174,7 +174,7 @@ def test_set_then_render_equals_a_fresh_render_of_the_changed_scene():
 def test_material_light_and_camera_changes_keep_the_geometry():
     r = pm.Renderer(plane_scene([POINT, SPOT]))
     r.render()
-    positions = r._compiled[1].positions
+    positions = r._build.joined[1]["positions"]
     rays = r._rays[2]
     for path, value in [("materials.m.kd", [0.2, 0.3, 0.4]), ("lights.0.intensity", 2.0),
                         ("ambient.color", [1, 0, 0]), ("camera.position", [0.5, 2.0, 4.0]),
@@ -183,7 +183,7 @@ def test_material_light_and_camera_changes_keep_the_geometry():
         r.set(path, value)
         after = r.render().rgb
         assert not np.array_equal(before, after), path
-        assert r._compiled[1].positions is positions, path  # no geometry rebuilt, no new BVH
+        assert r._build.joined[1]["positions"] is positions, path  # no geometry rebuilt, no new BVH
         assert r._rays[2] is rays, path
 
 
@@ -197,6 +197,29 @@ def test_an_object_change_rebuilds_only_that_object():
     now = {id(o): m for o, m in r._build.built.values()}
     assert now[id(plane)] is built[id(plane)]
     assert len(now) == 2
+
+
+def test_an_old_images_aov_keeps_the_current_geometry():
+    r = pm.Renderer(plane_scene([POINT]))
+    old = r.render()
+    r.set("objects.1.translate", [0.0, 1.0, 0.0])
+    r.render()
+    positions, built = r._build.joined[1]["positions"], dict(r._build.built)
+    fresh = pm.Renderer(plane_scene([POINT])).render(aovs=["depth"])
+    np.testing.assert_array_equal(old.aovs["depth"], fresh.aovs["depth"])  # the old frame's own depth
+    assert r._build.joined[1]["positions"] is positions and r._build.built == built
+
+
+def test_a_mesh_file_changed_on_disk_is_read_again(tmp_path):
+    mesh = tmp_path / "tri.obj"
+    mesh.write_text("v -1 0 -1\nv 1 0 -1\nv 0 0 1\nf 1 3 2\n")
+    scene = pm.Scene(camera=pm.Camera(position=(0, 3, 0.01), look_at=(0, 0, 0)),
+                     lights=(pm.DirectionalLight(direction=(0, -1, 0)),),
+                     objects=(pm.Object(mesh=str(mesh)),), render=pm.RenderSettings(width=W, height=H))
+    first = pm.render(scene).rgb
+    mesh.write_text("v -2 0 -2\nv 2 0 -2\nv 0 0 2\nf 1 3 2\n# a bigger triangle\n")
+    second = pm.render(scene).rgb
+    assert (second > 0).sum() > (first > 0).sum()
 
 
 def test_a_bad_value_leaves_the_session_unchanged():
@@ -321,6 +344,9 @@ def test_a_light_can_change_type():
     ("materials.m", 1, "materials.NAME.KEY"),
     ("render..width", 1, "not a parameter path"),
     ("lights.0.position", [1, 2], "lights.0.position"),
+    ("lights.0.type", [1], "unknown light type"),
+    ("objects.0.material", {"bogus": 1}, "unknown key 'bogus'"),
+    ("objects.0.material", {"kd": -1}, "objects.0.material.kd"),
 ])
 def test_bad_paths_and_values_are_errors(path, value, message):
     with pytest.raises(PhotometriaError, match=message.replace("(", r"\(").replace(".", r"\.")):
@@ -380,6 +406,8 @@ def test_cli_set_changes_the_render(tmp_path):
     ("materials.jde.p=3", 'did you mean "jade"'),
     ("lights.0.position", "PATH=VALUE"),
     ("render.width=[1,", "not a value"),
+    ("objects.0.material={bogus=1}", "unknown key 'bogus'"),
+    ("lights.0.type=[1]", "unknown light type"),
 ])
 def test_cli_bad_set_is_one_line_and_exit_2(tmp_path, arg, message):
     out = tmp_path / "x.png"

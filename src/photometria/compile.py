@@ -253,7 +253,7 @@ class BuildCache:
         self.joined = None         # (key, arrays) of the last joined geometry
 
 
-def _built(obj, scene, normals_override, cache: BuildCache):
+def _built(obj, scene, normals_override, cache: BuildCache, store: bool = True):
     path = scene.resolve(obj.mesh) if obj.mesh is not None else None
     try:
         stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path is not None else None
@@ -267,7 +267,8 @@ def _built(obj, scene, normals_override, cache: BuildCache):
         meshes = hit[1]
     else:
         meshes = build_object(obj, scene, normals_override=normals_override)
-        cache.built[key] = (obj, meshes)
+        if store:
+            cache.built[key] = (obj, meshes)
     if chosen is None:
         return meshes
     return [m if m.material is chosen else _with_material(m, chosen) for m in meshes]
@@ -342,11 +343,12 @@ def _face_normals(mesh) -> np.ndarray:
     return ng
 
 
-def compile_scene(scene: Scene, settings, cache: BuildCache | None = None) -> CompiledScene:
+def compile_scene(scene: Scene, settings, cache: BuildCache | None = None, transient: bool = False) -> CompiledScene:
     """Build every object's triangles in world space and pack lights and materials.
 
     ``cache`` (a render session's :class:`BuildCache`) keeps built and joined geometry between
-    compiles; without one everything is built afresh.
+    compiles; without one everything is built afresh. ``transient``: use the cache but leave it
+    as it is (no object evicted, the joined arrays kept), for a one-off frame of another scene.
     """
     cache = cache if cache is not None else BuildCache()
     shading_default = settings.shading
@@ -354,14 +356,14 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None) -> Co
     live = set()
     for i, obj in enumerate(scene.objects):
         try:
-            meshes = _built(obj, scene, settings.normals, cache)
+            meshes = _built(obj, scene, settings.normals, cache, store=not transient)
         except PhotometriaError as e:
             raise e.located(file=scene.source, key_prefix=f"objects[{i + 1}]")
         live.add(id(obj))
         for mesh in meshes:
             parts.append((mesh, obj.shading or shading_default, _material_slot(i, obj, mesh)))
     # Objects no longer in the scene free their triangles.
-    for key in [k for k, (o, _) in cache.built.items() if id(o) not in live]:
+    for key in [k for k, (o, _) in cache.built.items() if id(o) not in live and not transient]:
         del cache.built[key]
     area = AreaLightBuilder(warn_many=settings.renderer == "raster")
     for i, light in enumerate(scene.lights):
@@ -385,7 +387,8 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None) -> Co
         geometry = cache.joined[1]
     else:
         geometry = _join(parts, part_lights, slot_index, scene)
-        cache.joined = (key, geometry)
+        if not transient:
+            cache.joined = (key, geometry)
     P = geometry["positions"]
     bounds = geometry["bounds"]
     geometry = {k: v for k, v in geometry.items() if k != "bounds"}

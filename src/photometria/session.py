@@ -13,6 +13,7 @@ import dataclasses
 import os
 import threading
 import types
+import weakref
 
 import numba
 import numpy as np
@@ -55,7 +56,6 @@ class Renderer:
             raise PhotometriaError(f"Renderer() needs a Scene, not {type(scene).__name__}", "photometria.Scene(...)")
         self._scene = scene.with_render(**overrides) if overrides else scene
         self._build = BuildCache()
-        self._compiled = None          # (scene, CompiledScene) of the last compile
         self._rays = None              # (positions, faces, RayScene)
         self._raster_state = types.SimpleNamespace()
         self._accumulator = None       # the path tracer's passes of the current scene
@@ -113,17 +113,17 @@ class Renderer:
             self._accumulator = None
 
     # ----------------------------------------------------------------------------------------
-    def _prepare(self, settings=None):
-        """(settings, threads, CompiledScene, RayScene or None) for a frame of the current scene."""
-        settings = settings or self._scene.render
+    def _prepare(self, scene, settings=None, transient=False):
+        """(settings, threads, CompiledScene, RayScene or None) for a frame of ``scene``.
+
+        Compiling again every frame costs a few records (the geometry comes from the build cache,
+        after a check that no mesh file changed on disk). ``transient``: a frame of a scene the
+        session has moved on from (an old image's AOV), which must not evict the current geometry.
+        """
+        settings = settings or scene.render
         threads = thread_count(settings.threads)
         numba.set_num_threads(threads)
-        held = self._compiled
-        if held is not None and held[0] is self._scene and held[1].settings == settings:
-            cs = held[1]
-        else:
-            cs = compile_scene(self._scene, settings, self._build)
-            self._compiled = (self._scene, cs)
+        cs = compile_scene(scene, settings, self._build, transient=transient)
         needs_rays = settings.renderer == "path" or (
             settings.shadows and (cs.lights.shape[0] > 0 or cs.n_area_lights > 0))
         return settings, threads, cs, (self._ray_scene(cs) if cs.n_triangles and needs_rays else None)
@@ -157,7 +157,7 @@ class Renderer:
             names = check_aovs(aovs, settings.renderer)
             scene = self._scene
             stats = {}
-            rgb, out = self._frame(settings, names, progress, checkpoint, stats)
+            rgb, out = self._frame(scene, settings, names, progress, checkpoint, stats)
             image = self._image(rgb, out, settings, names, self._lazy(scene, settings, names),
                                 stats.get("attributes"))
             if settings.renderer == "path":
@@ -166,8 +166,8 @@ class Renderer:
                     warn(f"render interrupted: the image holds {image.spp} of {settings.spp} samples per pixel")
             return image
 
-    def _frame(self, settings, names, progress=None, checkpoint=None, stats=None):
-        settings, threads, cs, ray_scene = self._prepare(settings)
+    def _frame(self, scene, settings, names, progress=None, checkpoint=None, stats=None, transient=False):
+        settings, threads, cs, ray_scene = self._prepare(scene, settings, transient)
         if settings.renderer == "raster":
             from .raster.renderer import render_raster
             return render_raster(cs, ray_scene, threads, progress, aovs=frozenset(names), state=self._raster_state)
@@ -184,19 +184,20 @@ class Renderer:
         return render_path(cs, ray_scene, threads, progress, checkpoint=wrapped, stats=stats)
 
     def _lazy(self, scene, settings, have):
-        """What ``Image.aovs`` computes on first access: the other AOVs of this very frame."""
+        """What ``Image.aovs`` computes on first access: the other AOVs of this very frame (the
+        scene it was rendered from, even if the session has moved on since). The image holds the
+        session weakly: once the session is gone, a fresh one renders the AOV."""
         from .aovs import aovs_of
         missing = tuple(n for n in aovs_of(settings.renderer) if n not in have)
+        session = weakref.ref(self)
 
         def compute(name):
-            with self._lock:
-                current = self._scene
-                self._scene = scene  # the frame the image came from, even if the session moved on
-                try:
-                    rgb, out = self._frame(settings, (name,))
-                finally:
-                    self._scene = current
-                return self._image(rgb, out, settings, (name,), None).aovs[name]
+            r = session()
+            if r is None:
+                r = Renderer(scene)
+            with r._lock:
+                rgb, out = r._frame(scene, settings, (name,), transient=scene is not r._scene)
+                return r._image(rgb, out, settings, (name,), None).aovs[name]
 
         return (missing, compute) if missing else None
 
@@ -210,7 +211,7 @@ class Renderer:
             if settings.renderer != "path":
                 raise PhotometriaError(f"render_pass() is for the path renderer, not {settings.renderer!r}",
                                        'renderer = "path" (a raster frame is exact: use render())', key="renderer")
-            settings, threads, cs, ray_scene = self._prepare(settings)
+            settings, threads, cs, ray_scene = self._prepare(self._scene, settings)
             from .trace.path import PathAccumulator
             if self._accumulator is None:
                 self._accumulator = PathAccumulator(cs, ray_scene, threads, sample_offset=settings.sample_offset)
@@ -225,5 +226,5 @@ class Renderer:
         from .explain import explain_pixel
         with self._lock:
             settings = dataclasses.replace(self._scene.render, samples=1, renderer="raster")
-            settings, threads, cs, ray_scene = self._prepare(settings)
+            settings, threads, cs, ray_scene = self._prepare(self._scene, settings)
             return explain_pixel(cs, ray_scene, threads, int(x), int(y), scene=self._scene)

@@ -99,15 +99,24 @@ def _index(word: str, n: int, what: str, path: str) -> int:
     return i
 
 
-def _replace(obj, key: str, value, path: str):
-    """``dataclasses.replace`` with the error located at the path."""
+def _replace(obj, key: str, value, path: str, **also):
+    """``dataclasses.replace(obj, key=value, **also)`` (or ``obj(**value)`` when ``obj`` is a
+    class) with any error as a PhotometriaError located at the path."""
     try:
-        return dataclasses.replace(obj, **{key: value})
+        if isinstance(obj, type):
+            if not isinstance(value, dict):
+                raise PhotometriaError(f"{path} = {value!r} is not a table", "{kd = ..., ...}", key=path)
+            names = _fields(obj, drop=("name", "kd_texture"))
+            for k in value:
+                if k not in names:
+                    raise _unknown("key", k, names, path)
+            return obj(**value)
+        return dataclasses.replace(obj, **{key: value}, **also)
     except PhotometriaError as e:
         # "intensity = -1 is out of range" reads "lights.0.intensity = -1 is out of range".
         if e.key is None:
             e.key = key
-        raise e.located(key_prefix=path.rsplit(".", 1)[0])
+        raise e.located(key_prefix=path if isinstance(obj, type) else path.rsplit(".", 1)[0])
     except (TypeError, ValueError) as e:
         raise PhotometriaError(f"{path} = {value!r} is not valid ({e})", key=path) from None
 
@@ -117,32 +126,24 @@ def _set_material(m: Material, key: str, value, path: str) -> Material:
         raise _unknown("material key", key, MATERIAL_KEYS, path)
     if key != "ka" and getattr(m, "_ka_follows_kd", False):
         # ka left to its default stays the default: it follows kd, as in a scene file without ka.
-        try:
-            return dataclasses.replace(m, **{key: value, "ka": None})
-        except PhotometriaError as e:
-            if e.key is None:
-                e.key = key
-            raise e.located(key_prefix=path.rsplit(".", 1)[0])
+        return _replace(m, key, value, path, ka=None)
     return _replace(m, key, value, path)
 
 
 def _set_light(light, key: str, value, path: str):
     kind = LIGHT_CLASS_TYPE[type(light)]
     if key == "type":
-        if value not in LIGHT_TYPES:
+        if not isinstance(value, str) or value not in LIGHT_TYPES:
             raise _unknown("light type", value, tuple(LIGHT_TYPES), path)
         cls = LIGHT_TYPES[value]
         if cls is type(light):
             return light
         if AreaLight in (cls, type(light)):
-            raise PhotometriaError(f"a {kind} light cannot become an {value} light",
+            raise PhotometriaError(f"a {kind} light cannot become a {value} light" if value != "area" else
+                                   f"a {kind} light cannot become an area light",
                                    "a punctual type (point, spot, directional)", key=path)
         keep = {f: getattr(light, f) for f in _fields(cls) if hasattr(light, f)}
-        try:
-            return cls(**keep)
-        except PhotometriaError as e:
-            e.key = path
-            raise
+        return _replace(cls, key, keep, path)
     names = ("type",) + _fields(type(light))
     if key not in names:
         raise _unknown(f"key of a {kind} light", key, names, path)
@@ -165,7 +166,7 @@ def _set_object(obj: Object, key: str, rest: list, value, path: str) -> Object:
     if key not in OBJECT_FIELDS or rest:
         raise _unknown("object key", ".".join([key] + rest), allowed, path)
     if key == "material" and isinstance(value, dict):
-        value = Material(**value)
+        value = _replace(Material, key, value, path)
     return _replace(obj, key, value, path)
 
 
