@@ -491,3 +491,30 @@ def test_mtl_transparency_is_rendered_opaque_with_a_warning(tmp_path):
     with pytest.warns(PhotometriaWarning, match=r"m\.mtl:3: material 'glass' is partly transparent"):
         mats = parse_mtl(mtl)
     assert mats["glass"].kd == (0.2, 0.3, 0.4) and mats["solid"].kd == (1.0, 1.0, 1.0)
+
+
+def _binary_ply(tmp_path, name, item_type, items, comment=""):
+    import struct
+    head = (f"ply\nformat binary_little_endian 1.0\n{comment}element vertex 3\nproperty float x\n"
+            f"property float y\nproperty float z\nelement face 1\nproperty list uchar {item_type} vertex_indices\n"
+            "end_header\n").encode()
+    body = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B", 3)
+    body += struct.pack("<3f" if item_type == "float" else "<3i", *items)
+    path = tmp_path / name
+    path.write_bytes(head + body)
+    return path
+
+
+def test_binary_ply_float_indices_must_be_whole(tmp_path):
+    from photometria.io.meshes import load_mesh
+    bad = _binary_ply(tmp_path, "bad.ply", "float", (0, 1.5, float("nan")))
+    with pytest.raises(PhotometriaError, match="not a whole number"):
+        load_mesh(bad)
+    good = load_mesh(_binary_ply(tmp_path, "good.ply", "float", (0, 1, 2)))
+    assert good[0].faces.tolist() == [[0, 1, 2]]
+
+
+def test_ply_end_header_inside_a_comment(tmp_path):
+    from photometria.io.meshes import load_mesh
+    parts = load_mesh(_binary_ply(tmp_path, "c.ply", "int", (0, 1, 2), comment="comment no end_header here\n"))
+    assert parts[0].faces.tolist() == [[0, 1, 2]] and parts[0].vertices.shape == (3, 3)

@@ -573,7 +573,9 @@ def test_a_foreign_host_header_is_refused(viewer):
     # DNS rebinding: a page of evil.example whose name now points at 127.0.0.1.
     port, token = viewer
     assert status(get(port, f"/?token={token}", host=f"evil.example:{port}")) == 403
-    assert status(get(port, f"/?token={token}", host=f"localhost:{port}")) == 200
+    # One origin only, the printed address: a page from localhost could not open its WebSocket.
+    assert status(get(port, f"/?token={token}", host=f"localhost:{port}")) == 403
+    assert status(get(port, f"/?token={token}", host=f"127.0.0.1:{port}")) == 200
 
 
 def _handshake(port, token, origin):
@@ -648,3 +650,28 @@ def test_a_bad_port_is_a_one_line_error():
     assert out.returncode == 2 and out.stderr.strip().splitlines()[-1].startswith(
         f"photometria: error: cannot listen on 127.0.0.1:{busy}")
     assert "Traceback" not in out.stderr
+
+
+def test_a_malformed_message_is_answered_and_the_queue_stays_bounded():
+    """Deeply nested JSON (RecursionError in the parser) gets an error reply, not a dropped
+    connection; a page that never reads gets the newest replies, not an ever longer queue."""
+    import json as _json
+    from photometria.viewer import server as S
+
+    class Engine:
+        def __init__(self):
+            self.got = []
+
+        def submit(self, msg):
+            self.got.append(msg)
+
+    srv = S.ViewerServer(lambda publish: Engine())
+    srv.engine = Engine()
+    client = S._Client(ws=None)
+    srv._message(client, "[" * 100000)
+    assert _json.loads(client.texts[-1])["type"] == "error"
+    for k in range(3 * S.MAX_QUEUED_TEXTS):
+        srv._message(client, "not json")
+    assert len(client.texts) == S.MAX_QUEUED_TEXTS
+    srv._message(client, '{"type": "hello"}')
+    assert srv.engine.got == [{"type": "hello"}]

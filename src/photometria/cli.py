@@ -183,7 +183,20 @@ def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
     return PhotometriaError(message, expected, key=flag)
 
 
-def _set_error(e: PhotometriaError, text) -> PhotometriaError:
+def set_values(texts) -> dict:
+    """The ``--set PATH=VALUE`` flags → ``{path: value}``; a malformed one names the flag."""
+    from .scene.paths import parse_assignment
+    values = {}
+    for text in texts:
+        try:
+            path, value = parse_assignment(text)
+        except PhotometriaError as e:
+            raise set_error(e) from None
+        values[path] = value
+    return values
+
+
+def set_error(e: PhotometriaError) -> PhotometriaError:
     """An error of a ``--set`` value, named by the flag and its path: "--set lights.9.intensity: ..."."""
     if e.key and e.message.startswith(e.key):  # "lights.0.intensity = -1 is out of range"
         e.message = f"--set {e.message}"
@@ -224,17 +237,10 @@ def cmd_render(args) -> int:
     from .progress import Progress
     from .aovs import check_aovs
     from .rendering import render
-    from .scene.paths import parse_assignment
 
     overrides = _overrides(args)
     _check_flags(overrides)
-    values = {}
-    for text in args.values:
-        try:
-            path, value = parse_assignment(text)
-        except PhotometriaError as e:
-            raise _set_error(e, text) from None
-        values[path] = value
+    values = set_values(args.values)
     # Refuse an unknown AOV or an unwritable output before loading or rendering anything.
     out = _output_path(args)
     aovs = list(check_aovs(args.aov, key="--aov"))
@@ -247,7 +253,7 @@ def cmd_render(args) -> int:
         try:
             scene = scene.with_values(values)
         except PhotometriaError as e:
-            raise _set_error(e, None) from None
+            raise set_error(e) from None
     scene = scene.with_render(**overrides)
     progress = Progress(stages=("rasterize", "shading points", "shadows", "shade", "resolve"),
                         enabled=not args.quiet)
@@ -259,7 +265,7 @@ def cmd_render(args) -> int:
             if not (args.checkpoint > 0 and args.checkpoint < 1e9):
                 raise PhotometriaError(f"{args.checkpoint:g} is out of range", "a number of seconds > 0",
                                        key="--checkpoint")
-            checkpoint = (args.checkpoint, lambda img, spp: img.save(out, aovs=args.aov))
+            checkpoint = (args.checkpoint, lambda img, spp: img.save(out, aovs=aovs))
         with warnings.catch_warnings():
             # An interrupted render is reported below, with the file it wrote.
             warnings.filterwarnings("ignore", "render interrupted", PhotometriaWarning)

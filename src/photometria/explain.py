@@ -22,13 +22,13 @@ from .raster.shade import assign_points, fill_points, gouraud_side, point_textur
 from .raster.shadows import light_visibility
 from .shading.lights import light_arrival
 from .shading.local import shade_points
-from .shading.records import (A_CENTER, A_RADIANCE, AREA_COLS, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_SPOT,
+from .shading.records import (A_CENTER, A_RADIANCE, AREA_COLS, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
                               M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_FLAT, SHADING_PHONG)
 
 __all__ = ["explain_pixel"]
 
 _CH = {name: 3 * k for k, name in enumerate(AOV_CHANNELS)}
-_LIGHT_TYPES = {0: "point", LIGHT_SPOT: "spot", LIGHT_DIRECTIONAL: "directional"}
+_LIGHT_TYPES = {LIGHT_POINT: "point", LIGHT_SPOT: "spot", LIGHT_DIRECTIONAL: "directional"}
 
 
 def _vec(a) -> list:

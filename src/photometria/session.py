@@ -13,6 +13,7 @@ import dataclasses
 import os
 import threading
 import types
+import warnings
 import weakref
 
 import numba
@@ -20,7 +21,7 @@ import numpy as np
 
 from .aovs import check_aovs
 from .compile import BuildCache, compile_scene
-from .errors import PhotometriaError, warn
+from .errors import PhotometriaError, PhotometriaWarning, warn
 from .image import Image
 from .scene import Scene
 from .scene.paths import apply_values
@@ -224,7 +225,9 @@ class Renderer:
         """Explain pixel (x, y) (column, row from the top left): the terms of the local model at the
         pixel's centre sample, per light, summing to its radiance (docs/sessions.md)."""
         from .explain import explain_pixel
-        with self._lock:
+        with self._lock, warnings.catch_warnings():
+            # What compiling for the raster renderer warns about was said by the session's frames.
+            warnings.simplefilter("ignore", PhotometriaWarning)
             settings = dataclasses.replace(self._scene.render, samples=1, renderer="raster")
             settings, threads, cs, ray_scene = self._prepare(self._scene, settings)
             return explain_pixel(cs, ray_scene, threads, int(x), int(y), scene=self._scene)

@@ -629,9 +629,8 @@ def add_parser(sub) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import _check_flags, _overrides
+    from .cli import _check_flags, _overrides, set_error, set_values
     from .progress import Progress
-    from .scene.paths import parse_assignment
     overrides = _overrides(args)
     _check_flags(overrides)
     if args.format not in FORMATS:
@@ -645,13 +644,18 @@ def cmd_sweep(args) -> int:
         vary[path] = values
     if not vary:
         raise PhotometriaError("nothing to vary", "--vary PATH=START:STOP:COUNT (repeatable)", key="--vary")
-    values = dict(parse_assignment(text) for text in args.values)
+    values = set_values(args.values)
     if args.dask is not None:
         from .distributed import require_dask
         require_dask()
     # Loaded as render loads it: --ground, --width and --height shape a mesh or glTF file's scene.
-    source, base = SceneSource.of(path=args.scene, values=values,
-                                  options={"ground": args.ground, "width": args.width, "height": args.height})
+    try:
+        source, base = SceneSource.of(path=args.scene, values=values,
+                                      options={"ground": args.ground, "width": args.width, "height": args.height})
+    except PhotometriaError as e:
+        if e.key is not None and any(e.key == p or e.key.startswith(p + ".") for p in values):
+            raise set_error(e) from None
+        raise
     progress = Progress(enabled=not args.quiet)
     t0 = time.monotonic()
     try:

@@ -42,7 +42,9 @@ def _header(path: Path, data: bytes):
     def bad(message, line=None):
         return PhotometriaError(message, _EXPECTED, file=path, line=line)
 
-    end = data.find(b"end_header")
+    # At the start of a line: "end_header" may also appear inside a comment.
+    end = data.find(b"\nend_header") + 1 if not data.startswith(b"end_header") else 0
+    end = end if end > 0 else -1
     if not data.startswith(b"ply"):
         raise bad("not a PLY file (it does not start with 'ply')", 1)
     if end < 0:
@@ -121,6 +123,9 @@ def read_ply(path):
         raise PhotometriaError("the mesh has no valid triangle (no face element)", "element face M with vertex_indices",
                                file=path)
     counts, items = faces
+    if items.dtype.kind == "f" and not (np.isfinite(items).all() and (items == np.round(items)).all()):
+        # A list of floats is legal PLY; its corner numbers must still be whole.
+        raise PhotometriaError("a face's vertex index is not a whole number", "integer vertex indices", file=path)
     return V, _fans(counts, items), N, int(np.count_nonzero(counts < 3))
 
 

@@ -367,10 +367,11 @@ class Engine:
                 for side in targets:
                     self.sides[side].set(path, value)
                     done.append(side)
-            except PhotometriaError as e:
+            except Exception as e:  # noqa: BLE001 - a value the checks did not foresee must not split the sides
                 for side in done:  # all sides or none
                     self.sides[side].set(path, old)
-                self._report(e)
+                self._report(e if isinstance(e, PhotometriaError) else
+                             PhotometriaError(f"{path} = {value!r} is not valid ({type(e).__name__})", key=path))
             else:
                 self._stale |= set(targets)
                 if self.compare and self.compare["path"] == path:

@@ -31,6 +31,7 @@ __all__ = ["ViewerServer", "ASSETS"]
 
 HOST = "127.0.0.1"
 MAX_REQUEST = 16384
+MAX_QUEUED_TEXTS = 256   # replies waiting for a slow page; the oldest go first
 REQUEST_TIMEOUT = 10.0
 
 # URL path -> (file in viewer/static, content type). Nothing else is ever served.
@@ -61,6 +62,9 @@ class _Client:
             side = bytes(message[4:40]).split(b'"side":"', 1)[-1][:1]
             self.frames[side] = message
         else:
+            # A page that sends faster than it reads gets the newest replies, not an ever longer queue.
+            if len(self.texts) >= MAX_QUEUED_TEXTS:
+                del self.texts[0]
             self.texts.append(message)
         self.wake.set()
 
@@ -116,7 +120,7 @@ class ViewerServer:
     async def start(self):
         self._loop = asyncio.get_running_loop()
         self._server = await asyncio.start_server(self._handle, host=HOST, port=self.requested_port,
-                                                  limit=MAX_REQUEST * 4)
+                                                  limit=MAX_REQUEST)
         self.port = self._server.sockets[0].getsockname()[1]
         self.engine = self._make_engine(self.publish)
         self.engine.start()
@@ -175,8 +179,9 @@ class ViewerServer:
         if method not in ("GET", "HEAD"):
             await self._respond(writer, 405, b"only GET\n", extra=("Allow: GET",))
             return
-        if headers.get("host") not in (f"{HOST}:{self.port}", f"localhost:{self.port}"):
-            await self._respond(writer, 403, b"forbidden: wrong Host\n")
+        if headers.get("host") not in self._hosts():
+            await self._respond(writer, 403, f"forbidden: open the address photometria view printed, "
+                                             f"http://{HOST}:{self.port}/?token=...\n".encode("ascii"))
             return
         url = urlsplit(target)
         token = parse_qs(url.query).get("token", [""])[0]
@@ -195,17 +200,25 @@ class ViewerServer:
         extra = ()
         if name == "index.html":
             body = body.replace(b"{{TOKEN}}", self.token.encode("ascii"))
-            extra = (f"Content-Security-Policy: default-src 'self'; connect-src ws://{HOST}:{self.port}; "
+            sockets = " ".join(f"ws://{h}" for h in self._hosts())
+            extra = (f"Content-Security-Policy: default-src 'self'; connect-src {sockets}; "
                      "img-src 'self' data: blob:; style-src 'self'; script-src 'self'; frame-ancestors 'none'",)
         await self._respond(writer, 200, b"" if method == "HEAD" else body, content_type, extra)
 
+    def _hosts(self) -> tuple:
+        """The Host headers this server answers to: the address it printed, only. (A DNS-rebinding
+        page names another host; "localhost" would be a second origin for the WebSocket check.)"""
+        return (f"{HOST}:{self.port}",)
+
     async def _websocket(self, reader, writer, headers):
         origin = headers.get("origin")
-        if origin != f"http://{HOST}:{self.port}":
+        # The page's own origin: the address it was loaded from (127.0.0.1 or localhost, this port).
+        if origin not in tuple(f"http://{h}" for h in self._hosts()):
             await self._respond(writer, 403, b"forbidden: WebSocket from another origin\n")
             return
+        key = headers.get("sec-websocket-key", "")
         if headers.get("upgrade", "").lower() != "websocket" or "upgrade" not in headers.get("connection", "").lower() \
-                or headers.get("sec-websocket-version") != "13" or not headers.get("sec-websocket-key"):
+                or headers.get("sec-websocket-version") != "13" or not key or not key.isascii():
             await self._respond(writer, 426, b"a WebSocket (version 13) handshake is expected\n",
                                 extra=("Sec-WebSocket-Version: 13",))
             return
@@ -244,8 +257,9 @@ class ViewerServer:
             self.engine.submit(msg)
         except PhotometriaError as e:
             client.push(json.dumps({"type": "error", "message": str(e), "path": e.key}))
-        except (TypeError, ValueError, KeyError) as e:
-            client.push(json.dumps({"type": "error", "message": f"malformed message: {e}", "path": None}))
+        except (TypeError, ValueError, KeyError, RecursionError) as e:
+            client.push(json.dumps({"type": "error", "message": f"malformed message: {type(e).__name__}",
+                                    "path": None}))
 
 
 def serve(make_engine, port: int = 0, on_ready=None) -> int:

@@ -23,6 +23,7 @@ OP_CONT, OP_TEXT, OP_BINARY, OP_CLOSE, OP_PING, OP_PONG = 0x0, 0x1, 0x2, 0x8, 0x
 
 # The page sends small JSON messages (a slider's value, a click); anything this large is not ours.
 MAX_MESSAGE = 1 << 20
+MAX_FRAGMENTS = 1024   # frames of one message
 
 
 class ConnectionClosed(Exception):
@@ -105,7 +106,7 @@ class WebSocket:
     async def receive(self):
         """The next whole message: ``str`` for text, ``bytes`` for binary. Answers pings on the way;
         raises :class:`ConnectionClosed` when the peer closes."""
-        parts, kind = [], None
+        parts, kind, size = [], None, 0
         while True:
             fin, opcode, payload = await self._read_frame()
             if opcode == OP_PING:
@@ -126,7 +127,9 @@ class WebSocket:
                 await self.close(1002)
                 raise ConnectionClosed()
             parts.append(payload)
-            if sum(len(p) for p in parts) > MAX_MESSAGE:
+            size += len(payload)
+            # Also a bound on the count: empty continuation frames would grow the list for free.
+            if size > MAX_MESSAGE or len(parts) > MAX_FRAGMENTS:
                 await self.close(1009)
                 raise ConnectionClosed()
             if fin:
