@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import PhotometriaError, warn
+from .scene.paths import plain
 
 __all__ = ["sweep", "parse_vary", "sweep_values", "plan_frames", "SceneSource", "Frame", "MANIFEST",
            "MAX_FRAMES"]
@@ -143,23 +144,6 @@ def _nonempty(values: list, path: str) -> list:
     if len(values) > MAX_COUNT:
         raise PhotometriaError(f"{path}: {len(values)} values", f"at most {MAX_COUNT}", key=path)
     return values
-
-
-def _plain(v):
-    """A value as JSON holds it: lists for vectors, Python numbers."""
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (np.floating,)):
-        return float(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, Path):
-        return str(v)
-    return v
 
 
 # ----------------------------------------------------------------------------------------------
@@ -305,8 +289,8 @@ def frame_scene(base, values: dict, overrides: dict):
 def frame_hash(identity: str, values: dict, settings, fmt: str, aovs) -> str:
     """SHA-256 (hex) of what a frame's pixels depend on; ``threads`` left out (it changes no pixel)."""
     from . import __version__
-    render = {k: _plain(v) for k, v in dataclasses.asdict(settings).items() if k != "threads"}
-    payload = {"photometria": __version__, "scene": identity, "values": {k: _plain(v) for k, v in values.items()},
+    render = {k: plain(v) for k, v in dataclasses.asdict(settings).items() if k != "threads"}
+    payload = {"photometria": __version__, "scene": identity, "values": {k: plain(v) for k, v in values.items()},
                "render": render, "format": fmt, "aovs": list(aovs)}
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -341,7 +325,7 @@ def plan_frames(base, vary: dict, overrides: dict, fmt: str, aovs=()) -> list:
     digits = max(4, len(str(n - 1)))
     frames = []
     for i, combo in enumerate(itertools.product(*(vary[p] for p in paths))):
-        values = {p: _plain(v) for p, v in zip(paths, combo)}
+        values = {p: plain(v) for p, v in zip(paths, combo)}
         try:
             scene = frame_scene(base, values, overrides)
         except PhotometriaError as e:
@@ -545,9 +529,9 @@ def _run_sweep(source, base, vary, client, output, format, aovs, resume, values,
         check_writable(folder / MANIFEST)
         from . import __version__
         header = {"photometria": __version__, "scene": source.name, "scene_id": source.key,
-                  "set": {k: _plain(v) for k, v in (values or {}).items()},
-                  "vary": [{"path": p, "values": [_plain(v) for v in vary[p]]} for p in vary],
-                  "render": {k: _plain(v) for k, v in overrides.items()}, "format": format, "aovs": list(aovs),
+                  "set": {k: plain(v) for k, v in (values or {}).items()},
+                  "vary": [{"path": p, "values": [plain(v) for v in vary[p]]} for p in vary],
+                  "render": {k: plain(v) for k, v in overrides.items()}, "format": format, "aovs": list(aovs),
                   "frame_count": len(frames)}
         manifest = _Manifest(folder, header, frames)
         todo = []

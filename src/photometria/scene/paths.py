@@ -18,6 +18,8 @@ from __future__ import annotations
 import dataclasses
 import sys
 
+import numpy as np
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
@@ -30,7 +32,7 @@ from .material import Material
 from .objects import SHAPE_PARAMS, Object
 from .settings import RenderSettings
 
-__all__ = ["parse_value", "parse_assignment", "apply_values", "parameter_paths", "split_path", "TABLES"]
+__all__ = ["parse_value", "parse_assignment", "apply_values", "parameter_paths", "plain", "split_path", "TABLES"]
 
 TABLES = ("camera", "render", "ambient", "lights", "materials", "objects")
 # Object fields a path may set; vertices/faces/uvs are arrays built in code, not parameters.
@@ -227,38 +229,48 @@ def parameter_paths(scene) -> dict:
     what a viewer turns into controls and a sweep can vary."""
     out = {}
     for k in CAMERA_KEYS:
-        out[f"camera.{k}"] = _plain(getattr(scene.camera, k))
+        out[f"camera.{k}"] = plain(getattr(scene.camera, k))
     for k in RENDER_KEYS:
-        out[f"render.{k}"] = _plain(getattr(scene.render, k))
+        out[f"render.{k}"] = plain(getattr(scene.render, k))
     ambient = scene.ambient if scene.ambient is not None else AmbientLight(intensity=0.0)
     for k in AMBIENT_KEYS:
-        out[f"ambient.{k}"] = _plain(getattr(ambient, k))
+        out[f"ambient.{k}"] = plain(getattr(ambient, k))
     for i, light in enumerate(scene.lights):
         out[f"lights.{i}.type"] = LIGHT_CLASS_TYPE[type(light)]
         for k in _fields(type(light)):
-            out[f"lights.{i}.{k}"] = _plain(getattr(light, k))
+            out[f"lights.{i}.{k}"] = plain(getattr(light, k))
     for name, m in scene.materials.items():
         for k in MATERIAL_KEYS:
-            out[f"materials.{name}.{k}"] = _plain(getattr(m, k))
+            out[f"materials.{name}.{k}"] = plain(getattr(m, k))
     for i, obj in enumerate(scene.objects):
         for k in OBJECT_FIELDS:
             v = getattr(obj, k)
             if k == "material" and isinstance(v, Material):
                 for mk in MATERIAL_KEYS:
-                    out[f"objects.{i}.material.{mk}"] = _plain(getattr(v, mk))
+                    out[f"objects.{i}.material.{mk}"] = plain(getattr(v, mk))
                 continue
             if k in ("mesh", "shape") and v is None:
                 continue
-            out[f"objects.{i}.{k}"] = _plain(v)
+            out[f"objects.{i}.{k}"] = plain(v)
         if obj.shape is not None:
             for k, v in obj.params.items():
-                out[f"objects.{i}.{k}"] = _plain(v)
+                out[f"objects.{i}.{k}"] = plain(v)
     return out
 
 
-def _plain(v):
-    if isinstance(v, tuple):
-        return [_plain(x) for x in v]
+def plain(v):
+    """A value as TOML and JSON hold it: lists for vectors and arrays, Python numbers, strings for
+    paths (what :func:`parameter_paths` reports and what a sweep's manifest records)."""
+    if isinstance(v, (list, tuple)):
+        return [plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return plain(v.tolist())
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
     if hasattr(v, "__fspath__"):
         return str(v)
     return v
