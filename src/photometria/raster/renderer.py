@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
-from ..shading.local import shade_points
-from ..shading.records import REFLECTION_CLASSIC, REFLECTION_NORMALIZED
+from ..shading.records import AREA_COLS, M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
+from .parallel import run_chunks
 from .rasterize import rasterize
-from ..shading.records import AREA_COLS, M_KD
-from .area import shade_area_lights
-from .resolve import AOV_CHANNELS, resolve
+from .resolve import AOV_CHANNELS, shade_resolve
 from .samples import pixel_sample_offsets
-from .shade import assign_points, fill_points, point_textures
-from .shadows import light_visibility
-
 
 # The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
 RASTER_AOVS = AOV_CHANNELS + ("depth",)
+
+# Rows per chunk of the shading pass aim at this many samples: the chunk's shadow rays then fit
+# in a few MB of scratch, and there are enough chunks to keep every thread busy.
+CHUNK_SAMPLES = 1 << 15
 
 
 def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), state=None):
@@ -33,40 +34,29 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     cam = cs.camera
     tick = progress or (lambda stage: None)
     sample_off = pixel_sample_offsets(st.samples)
+    S = sample_off.shape[0]
 
-    g = rasterize(cs, W, H, sample_off, state)
+    g = rasterize(cs, W, H, sample_off, state, threads)
     tick("rasterize")
 
-    P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
-    sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
-        g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0])
-    X = np.empty((n_points, 3))
-    NS = np.empty((n_points, 3))
-    NO = np.empty((n_points, 3))
-    V = np.empty((n_points, 3))
-    pmat = np.empty(n_points, dtype=np.int32)
-    fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
-                cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
-    if any(m.kd_texture is not None for m in cs.material_list):
-        ptex = np.empty((n_points, 3))
-        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
-                       cs.textures, cs.tex_info, ptex)
-    else:
-        ptex = np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
-    tick("shading points")
-
-    if st.shadows:
-        vis = light_visibility(ray_scene, X, NS, NO, cs.lights, cs.extent, threads)
-    else:
-        vis = np.ones((n_points, cs.lights.shape[0]))
-    tick("shadows")
-
+    # Flat and Gouraud triangles are lit at shading points (centroids, vertices); so are Phong
+    # samples where area lights or textures need the batched work of area.py / point_textures.
+    textured = any(m.kd_texture is not None for m in cs.material_list)
+    phong_points = textured or cs.n_area_lights > 0
+    needs_points = phong_points or bool(np.any(cs.tri_shading != SHADING_PHONG))
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
-    terms = np.empty((n_points, 12))
-    if n_points:
-        shade_points(X, NS, V, pmat, ptex, cs.materials, cs.lights, vis, reflection, cs.ambient, terms)
-        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, reflection == REFLECTION_NORMALIZED, threads)
-    tick("shade")
+    if needs_points:
+        from .points import shading_points
+        sample_point, tri_point, vert_point, terms, NS, X, albedo = shading_points(
+            cs, ray_scene, g, phong_points, reflection, threads, tick)
+    else:
+        sample_point = np.full((1, 1, 1), -1, dtype=np.int64)
+        tri_point = np.zeros(1, dtype=np.int64)
+        vert_point = np.zeros((1, 2), dtype=np.int64)
+        terms = np.zeros((1, 12))
+        NS = X = albedo = np.zeros((1, 3))
+        tick("shading points")
+        tick("shadows")
 
     rgb = np.empty((H, W, 3), dtype=np.float32)
     want = np.array([name in aovs for name in RASTER_AOVS], dtype=np.bool_)
@@ -74,11 +64,56 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     depth = np.empty((H, W) if want[-1] else (1, 1), dtype=np.float32)
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
-    albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
-    resolve(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, cs.tri_shading,
-            np.ascontiguousarray(albedo), cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic, background, rgb, chans, depth, want)
+    L = cs.lights.shape[0]
+    inline_shadows = bool(st.shadows and ray_scene is not None and L > 0)
+    eps = 1e-5 * cs.extent
+    rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
+    n_chunks = (H + rows - 1) // rows
+    scratch = _thread_scratch(state)
+    no_rays = (np.zeros(0, dtype=np.bool_), np.zeros(0, dtype=np.int64))
+    args = (g.tri, g.b1, g.b2, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading)
+
+    def chunk(c, _n):
+        j0, j1 = c * rows, min(H, (c + 1) * rows)
+        occluded, ray_index = no_rays
+        if inline_shadows:
+            from .shadows import phong_shadow_rays
+            org, dirs, tfar, index = _rays(scratch, (j1 - j0) * W * S * L)
+            n = phong_shadow_rays(j0, j1, *args, cs.lights, cam.eye, cam.forward, cam.orthographic, eps,
+                                  sample_point, org, dirs, tfar, index)
+            if n:
+                occluded = ray_scene.occluded(org[:n], dirs[:n], tfar[:n], 1)
+                ray_index = index[:n]
+        shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, occluded,
+                      ray_index, inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
+                      cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic,
+                      background, rgb, chans, depth, want)
+
+    run_chunks(chunk, n_chunks, threads)
+    tick("shade")
     tick("resolve")
     out = {name: chans[k] for k, name in enumerate(AOV_CHANNELS) if want[k]}
     if want[-1]:
         out["depth"] = depth
     return rgb, out
+
+
+def _thread_scratch(state):
+    """Per-thread shadow-ray buffers, kept in the caller's state between frames."""
+    if state is None:
+        return {}
+    held = getattr(state, "ray_scratch", None)
+    if held is None:
+        held = state.ray_scratch = {}
+    return held
+
+
+def _rays(scratch, n):
+    key = threading.get_ident()
+    held = scratch.get(key)
+    if held is None or held[0].shape[0] < n:
+        n = max(n, 1)
+        held = (np.empty((n, 3), dtype=np.float32), np.empty((n, 3), dtype=np.float32),
+                np.empty(n, dtype=np.float32), np.empty(n, dtype=np.int64))
+        scratch[key] = held
+    return held

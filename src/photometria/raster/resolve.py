@@ -1,8 +1,13 @@
-"""From shading-point terms to pixels: per sample by the triangle's shading mode, then the box filter.
+"""From the G-buffer to pixels: shading and the box filter in one pass over the image.
 
-Phong samples read their own point; flat samples their triangle's; Gouraud samples interpolate
-their three vertex points with the perspective-correct barycentrics (the colours, not the
-normals, are interpolated — that is the difference from Phong shading).
+A Phong sample is lit right here, at its own interpolated position and renormalized normal, with
+the visibility of each light found by the shadow rays of its rows just before (``shadows.py``):
+nothing per sample is stored in between. Samples of flat and Gouraud triangles (and Phong
+samples in a scene with area lights or textures, which need the batched work of ``area.py``)
+read the terms of their shading points instead: a flat sample its triangle's, a Gouraud sample
+the perspective-correct interpolation of its three vertex points (the colours, not the normals,
+are interpolated — that is the difference from Phong shading). Only the AOVs asked for are
+accumulated and written.
 """
 
 from __future__ import annotations
@@ -10,18 +15,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.area import emitted_cosine_at
-from ..shading.records import A_RADIANCE, SHADING_FLAT, SHADING_PHONG
-from .shade import gouraud_side
+from ..shading.local import shade_sample
+from ..shading.records import A_RADIANCE, M_KD, SHADING_FLAT, SHADING_PHONG
+from .shade import gouraud_side, phong_point
 
-# Indices of the resolve output channels; the renderer names them.
+# Indices of the resolve output channels; the renderer names them. ``want`` has one flag per
+# channel and one more for depth.
 AOV_CHANNELS = ("ambient", "diffuse", "specular", "illuminance", "normal", "albedo", "emission")
 N_CHANNELS = 3 * len(AOV_CHANNELS)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG, eye, fwd, ortho, acc):
     """The distance along the camera ray to x; adds an emitter's radiance toward the eye into acc."""
     d0 = x0 - eye[0]
@@ -42,24 +49,43 @@ def _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, 
     return dist
 
 
-@njit(cache=True, parallel=True)
-def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, tri_shading,
-            albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
-            want):
-    """Box-filter every pixel's samples into ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of
-    (H, W, 3) arrays in AOV_CHANNELS order) and ``depth`` (H, W: mean distance along the camera ray
-    over samples that hit, +inf if none). ``want`` (len(AOV_CHANNELS) + 1 flags, depth last) says
-    which AOVs to write; the others are never touched (they may be 1×1 placeholders).
-    An emitter seen from its emitting side adds its radiance (the ``emission`` AOV).
-    ``albedo`` (P, 3) is each shading point's kd (textured): a Phong sample's own, a flat
-    triangle's, Gouraud's interpolated from the vertices like the colours."""
+@njit(cache=True, nogil=True)
+def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_material, materials, lights,
+                  reflection, ca, occluded, ray_index, has_vis, sample_point, tri_point, vert_point, terms, NS,
+                  X, albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
+                  want):
+    """Rows j0 … j1−1 of ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of (H, W, 3) arrays in
+    AOV_CHANNELS order) and ``depth`` (H, W: mean distance along the camera ray over samples that
+    hit, +inf if none); ``want`` says which AOVs to write (the others may be 1×1 placeholders).
+
+    Phong samples with sample_point < 0 (or ``sample_point`` a 1×1×1 placeholder) are lit here
+    by ``shade_sample``; where ``has_vis``, light l is hidden from the sample at local index k
+    (row j0 first, then by pixel and sample) if ``occluded[r]`` for an r with ray_index[r] =
+    k·L + l. Other samples read ``terms`` (P, 12) of their shading points, and ``NS``, ``X``,
+    ``albedo`` (P, 3) for the AOVs. An emitter seen from its emitting side adds its radiance (the
+    ``emission`` AOV).
+    """
     H, W, S = g_tri.shape
+    L = lights.shape[0]
     inv_s = 1.0 / S
-    for j in prange(H):
-        acc = np.zeros(21)
+    want_aovs = False
+    for c in range(7):
+        if want[c]:
+            want_aovs = True
+    want_depth = want[7]
+    per_sample_points = sample_point.shape[0] == H
+    vis = np.ones(max((j1 - j0) * W * S * L if has_vis else L, 1))
+    if has_vis:
+        for r in range(ray_index.shape[0]):
+            if occluded[r]:
+                vis[ray_index[r]] = 0.0
+    acc = np.zeros(21)
+    for j in range(j0, j1):
         for i in range(W):
-            for k in range(21):
-                acc[k] = 0.0
+            if want_aovs or has_emitters:
+                for k in range(21):
+                    acc[k] = 0.0
+            c0 = c1 = c2 = 0.0  # ambient + diffuse + specular
             miss = 0
             dsum = 0.0
             for s in range(S):
@@ -68,62 +94,103 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X
                     miss += 1
                     continue
                 mode = tri_shading[t]
-                if mode == SHADING_PHONG:
-                    # The sample is its own shading point: everything, its position included, is
-                    # in the point arrays, read in order (no random reads of triangles, vertices).
-                    q = sample_point[j, i, s]
-                    for k in range(12):
-                        acc[k] += terms[q, k]
-                    for d in range(3):
-                        acc[12 + d] += NS[q, d]
-                        acc[15 + d] += albedo[q, d]
-                    x0 = X[q, 0]
-                    x1 = X[q, 1]
-                    x2 = X[q, 2]
-                    dsum += _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG,
-                                                   eye, fwd, ortho, acc)
-                    continue
                 b1 = g_b1[j, i, s]
                 b2 = g_b2[j, i, s]
                 b0 = 1.0 - b1 - b2
                 a = F[t, 0]
                 b = F[t, 1]
                 c = F[t, 2]
-                if mode == SHADING_FLAT:
+                x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
+                x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
+                x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
+                if mode == SHADING_PHONG:
+                    q = sample_point[j, i, s] if per_sample_points else -1
+                    if q >= 0:
+                        c0 += terms[q, 0] + terms[q, 3] + terms[q, 6]
+                        c1 += terms[q, 1] + terms[q, 4] + terms[q, 7]
+                        c2 += terms[q, 2] + terms[q, 5] + terms[q, 8]
+                        if want_aovs:
+                            for k in range(12):
+                                acc[k] += terms[q, k]
+                            for d in range(3):
+                                acc[12 + d] += NS[q, d]
+                                acc[15 + d] += albedo[q, d]
+                        x0 = X[q, 0]
+                        x1 = X[q, 1]
+                        x2 = X[q, 2]
+                    else:
+                        # Lit here, at the sample's own point (the same one its shadow rays left from).
+                        x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, b1, b2, F, P, N, NG, eye, fwd,
+                                                                              ortho)
+                        base = (((j - j0) * W + i) * S + s) * L if has_vis else 0
+                        m = tri_material[t]
+                        sh = shade_sample(materials, m, 1.0, 1.0, 1.0, lights, vis, base, reflection, ca,
+                                          x0, x1, x2, n0, n1, n2, v0, v1, v2)
+                        c0 += sh[0] + sh[3] + sh[6]
+                        c1 += sh[1] + sh[4] + sh[7]
+                        c2 += sh[2] + sh[5] + sh[8]
+                        if want_aovs:
+                            for k in range(12):
+                                acc[k] += sh[k]
+                            acc[12] += n0
+                            acc[13] += n1
+                            acc[14] += n2
+                            for d in range(3):
+                                acc[15 + d] += materials[m, M_KD + d]
+                elif mode == SHADING_FLAT:
                     q = tri_point[t]
-                    for k in range(12):
-                        acc[k] += terms[q, k]
-                    for d in range(3):
-                        acc[12 + d] += NS[q, d]
-                        acc[15 + d] += albedo[q, d]
+                    c0 += terms[q, 0] + terms[q, 3] + terms[q, 6]
+                    c1 += terms[q, 1] + terms[q, 4] + terms[q, 7]
+                    c2 += terms[q, 2] + terms[q, 5] + terms[q, 8]
+                    if want_aovs:
+                        for k in range(12):
+                            acc[k] += terms[q, k]
+                        for d in range(3):
+                            acc[12 + d] += NS[q, d]
+                            acc[15 + d] += albedo[q, d]
                 else:
                     qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
                     qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]
                     qc = vert_point[c, gouraud_side(P, F, NG, t, 2, eye, fwd, ortho)]
-                    for k in range(12):
-                        acc[k] += b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
-                    for d in range(3):
-                        acc[15 + d] += b0 * albedo[qa, d] + b1 * albedo[qb, d] + b2 * albedo[qc, d]
-                    n0 = b0 * NS[qa, 0] + b1 * NS[qb, 0] + b2 * NS[qc, 0]
-                    n1 = b0 * NS[qa, 1] + b1 * NS[qb, 1] + b2 * NS[qc, 1]
-                    n2 = b0 * NS[qa, 2] + b1 * NS[qb, 2] + b2 * NS[qc, 2]
-                    ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-                    if ln > 0.0:
-                        acc[12] += n0 / ln
-                        acc[13] += n1 / ln
-                        acc[14] += n2 / ln
-                x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
-                x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
-                x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
-                dsum += _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG,
-                                               eye, fwd, ortho, acc)
-            for d in range(3):
-                rgb[j, i, d] = (acc[d] + acc[3 + d] + acc[6 + d] + acc[18 + d] + miss * background[d]) * inv_s
-            if want[7]:
+                    for k in range(9):
+                        g = b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
+                        if k % 3 == 0:
+                            c0 += g
+                        elif k % 3 == 1:
+                            c1 += g
+                        else:
+                            c2 += g
+                        if want_aovs:
+                            acc[k] += g
+                    if want_aovs:
+                        for k in range(9, 12):
+                            acc[k] += b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
+                        for d in range(3):
+                            acc[15 + d] += b0 * albedo[qa, d] + b1 * albedo[qb, d] + b2 * albedo[qc, d]
+                        n0 = b0 * NS[qa, 0] + b1 * NS[qb, 0] + b2 * NS[qc, 0]
+                        n1 = b0 * NS[qa, 1] + b1 * NS[qb, 1] + b2 * NS[qc, 1]
+                        n2 = b0 * NS[qa, 2] + b1 * NS[qb, 2] + b2 * NS[qc, 2]
+                        ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+                        if ln > 0.0:
+                            acc[12] += n0 / ln
+                            acc[13] += n1 / ln
+                            acc[14] += n2 / ln
+                if has_emitters or want_depth:
+                    dsum += _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, NG,
+                                                   eye, fwd, ortho, acc)
+            if has_emitters:
+                c0 += acc[18]
+                c1 += acc[19]
+                c2 += acc[20]
+            rgb[j, i, 0] = (c0 + miss * background[0]) * inv_s
+            rgb[j, i, 1] = (c1 + miss * background[1]) * inv_s
+            rgb[j, i, 2] = (c2 + miss * background[2]) * inv_s
+            if want_depth:
                 hits = S - miss
                 depth[j, i] = dsum / hits if hits > 0 else np.inf
-            for c in range(7):
-                if want[c]:
-                    out = chans[c]
-                    for d in range(3):
-                        out[j, i, d] = acc[3 * c + d] * inv_s
+            if want_aovs:
+                for c in range(7):
+                    if want[c]:
+                        o = chans[c]
+                        for d in range(3):
+                            o[j, i, d] = acc[3 * c + d] * inv_s

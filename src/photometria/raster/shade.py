@@ -21,7 +21,7 @@ from ..shading.records import M_KD_TEXTURE, SHADING_FLAT, SHADING_PHONG
 from ..shading.texture import sample_texture
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def view_vector(x0, x1, x2, eye, fwd, ortho):
     """v: unit vector from x to the eye; the reverse view direction for an orthographic camera."""
     if ortho:
@@ -35,7 +35,7 @@ def view_vector(x0, x1, x2, eye, fwd, ortho):
     return d0 / d, d1 / d, d2 / d
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
     """1 where triangle t faces away from the eye as seen from its corner c (normals flip), else 0."""
     k = F[t, c]
@@ -43,9 +43,38 @@ def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
     return 1 if NG[t, 0] * v0 + NG[t, 1] * v1 + NG[t, 2] * v2 < 0.0 else 0
 
 
+@njit(cache=True, nogil=True)
+def phong_point(t, b1, b2, F, P, N, NG, eye, fwd, ortho):
+    """A Phong sample's shading point: position x, the interpolated and renormalized normal n
+    turned toward the eye (the face normal where the interpolation vanishes), the view vector v
+    and the side sgn (−1 where the triangle faces away: n and the offset normal sgn·NG flip)."""
+    b0 = 1.0 - b1 - b2
+    a = F[t, 0]
+    b = F[t, 1]
+    c = F[t, 2]
+    x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
+    x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
+    x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
+    n0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
+    n1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
+    n2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+    ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    g0 = NG[t, 0]
+    g1 = NG[t, 1]
+    g2 = NG[t, 2]
+    if ln > 0.0:
+        n0 /= ln; n1 /= ln; n2 /= ln
+    else:
+        n0 = g0; n1 = g1; n2 = g2
+    v0, v1, v2 = view_vector(x0, x1, x2, eye, fwd, ortho)
+    sgn = 1.0 if g0 * v0 + g1 * v1 + g2 * v2 >= 0.0 else -1.0
+    return x0, x1, x2, sgn * n0, sgn * n1, sgn * n2, v0, v1, v2, sgn
+
+
 @njit(cache=True)
-def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts):
-    """Number the shading points: per Phong sample, per flat triangle, per (vertex, side) for Gouraud."""
+def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts, phong_points):
+    """Number the shading points: per flat triangle, per (vertex, side) for Gouraud, and per Phong
+    sample if ``phong_points`` (else their sample_point stays −1: they are lit in resolve)."""
     H, W, S = g_tri.shape
     n_tris = F.shape[0]
     sample_point = np.full((H, W, S), -1, dtype=np.int64)
@@ -61,8 +90,9 @@ def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n
                     continue
                 mode = tri_shading[t]
                 if mode == SHADING_PHONG:
-                    sample_point[j, i, s] = n
-                    n += 1
+                    if phong_points:
+                        sample_point[j, i, s] = n
+                        n += 1
                 elif mode == SHADING_FLAT:
                     if tri_point[t] < 0:
                         tri_point[t] = n

@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..shading.lights import light_arrival
+from ..shading.lights import light_arrival_at
+from ..shading.records import SHADING_PHONG
+from .shade import phong_point
 
 FAR = 1e30  # tfar for directional lights (float32-safe)
 
@@ -23,7 +25,7 @@ def count_shadow_rays(X, NS, lights, counts):
     for q in prange(X.shape[0]):
         c = 0
         for i in range(lights.shape[0]):
-            lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], X[q, 0], X[q, 1], X[q, 2])
+            lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, i, X[q, 0], X[q, 1], X[q, 2])
             if max(e0, max(e1, e2)) > 0.0 and NS[q, 0] * lx + NS[q, 1] * ly + NS[q, 2] * lz > 0.0:
                 c += 1
         counts[q] = c
@@ -34,7 +36,7 @@ def fill_shadow_rays(X, NS, NO, lights, start, eps, org, dirs, tfar, ray_point, 
     for q in prange(X.shape[0]):
         r = start[q]
         for i in range(lights.shape[0]):
-            lx, ly, lz, dist, e0, e1, e2 = light_arrival(lights[i], X[q, 0], X[q, 1], X[q, 2])
+            lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, i, X[q, 0], X[q, 1], X[q, 2])
             if not (max(e0, max(e1, e2)) > 0.0 and NS[q, 0] * lx + NS[q, 1] * ly + NS[q, 2] * lz > 0.0):
                 continue
             side = 1.0 if NO[q, 0] * lx + NO[q, 1] * ly + NO[q, 2] * lz >= 0.0 else -1.0
@@ -47,6 +49,49 @@ def fill_shadow_rays(X, NS, NO, lights, start, eps, org, dirs, tfar, ray_point, 
             ray_point[r] = q
             ray_light[r] = i
             r += 1
+
+
+@njit(cache=True, nogil=True)
+def phong_shadow_rays(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, lights, eye, fwd, ortho, eps,
+                      sample_point, org, dirs, tfar, ray_index):
+    """The shadow rays of the Phong samples of rows j0 … j1−1 that are lit in ``resolve`` (those
+    without a shading point of their own: sample_point < 0, or a 1×1×1 placeholder); returns how
+    many. ray_index[r] = k·L + l for the sample at local index k (see ``resolve.shade_resolve``)
+    and light l. The same pairs as ``fill_shadow_rays``: only where the light delivers E > 0 and
+    n·l > 0, from a point offset along the geometric normal on the light's side."""
+    H, W, S = g_tri.shape
+    L = lights.shape[0]
+    per_sample_points = sample_point.shape[0] == H
+    r = 0
+    for j in range(j0, j1):
+        for i in range(W):
+            for s in range(S):
+                t = g_tri[j, i, s]
+                if t < 0 or tri_shading[t] != SHADING_PHONG:
+                    continue
+                if per_sample_points and sample_point[j, i, s] >= 0:
+                    continue
+                x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F, P, N, NG,
+                                                                      eye, fwd, ortho)
+                o0 = sgn * NG[t, 0]
+                o1 = sgn * NG[t, 1]
+                o2 = sgn * NG[t, 2]
+                k = ((j - j0) * W + i) * S + s
+                for li in range(L):
+                    lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, li, x0, x1, x2)
+                    if not (max(e0, max(e1, e2)) > 0.0 and n0 * lx + n1 * ly + n2 * lz > 0.0):
+                        continue
+                    side = 1.0 if o0 * lx + o1 * ly + o2 * lz >= 0.0 else -1.0
+                    org[r, 0] = x0 + side * eps * o0
+                    org[r, 1] = x1 + side * eps * o1
+                    org[r, 2] = x2 + side * eps * o2
+                    dirs[r, 0] = lx
+                    dirs[r, 1] = ly
+                    dirs[r, 2] = lz
+                    tfar[r] = FAR if dist > FAR else max(dist - 2.0 * eps, 0.0)
+                    ray_index[r] = k * L + li
+                    r += 1
+    return r
 
 
 def light_visibility(ray_scene, X, NS, NO, lights, extent, threads) -> np.ndarray:

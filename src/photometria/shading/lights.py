@@ -1,6 +1,6 @@
 """Light arriving at a point (SPEC §2): the illuminance E_i and the direction l_i.
 
-One numba function per light type, and ``light_arrival`` dispatching on the record's type code.
+``light_arrival_at`` dispatches on the record's type code to the falloff and spot-cone factors.
 Shared by flat, Gouraud and Phong shading and by the path tracer's next-event estimation.
 Visibility is not included here: the caller multiplies by the shadow ray's answer.
 """
@@ -16,18 +16,16 @@ from .records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER, L_COS_O
                       LIGHT_DIRECTIONAL, LIGHT_SPOT)
 
 
-@njit(cache=True, inline="always")
-def distance_attenuation(rec, d):
+@njit(cache=True, nogil=True)
+def distance_attenuation(mode, kc, kl, kq, rng, d):
     """att(d): 1/d² (Lambert's second law), 1, or OpenGL's 1/(kc + kl·d + kq·d²); times glTF's range window."""
-    mode = rec[L_FALLOFF]
     if mode == FALLOFF_INVERSE_SQUARE:
         att = 1.0 / (d * d) if d > 0.0 else 0.0
     elif mode == FALLOFF_NONE:
         att = 1.0
     else:
-        den = rec[L_KC] + rec[L_KL] * d + rec[L_KQ] * d * d
+        den = kc + kl * d + kq * d * d
         att = 1.0 / den if den > 0.0 else 0.0
-    rng = rec[L_RANGE]
     if rng > 0.0:
         q = d / rng
         w = 1.0 - q * q * q * q
@@ -35,44 +33,52 @@ def distance_attenuation(rec, d):
     return att
 
 
-@njit(cache=True, inline="always")
-def spot_factor(rec, lx, ly, lz):
-    """s(θ) for a spot light, θ the angle between its direction and −l (glTF cone, OpenGL exponent)."""
-    cos_theta = -(rec[L_DIR] * lx + rec[L_DIR + 1] * ly + rec[L_DIR + 2] * lz)
-    cos_outer = rec[L_COS_OUTER]
-    if rec[L_HARD_EDGE] != 0.0:
+@njit(cache=True, nogil=True)
+def spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, e, lx, ly, lz):
+    """s(θ) for a spot light pointing along a, θ the angle between a and −l (glTF cone, OpenGL exponent)."""
+    cos_theta = -(a0 * lx + a1 * ly + a2 * lz)
+    if hard_edge != 0.0:
         s = 1.0 if cos_theta >= cos_outer else 0.0
     else:
-        t = (cos_theta - cos_outer) / (rec[L_COS_INNER] - cos_outer)
+        t = (cos_theta - cos_outer) / (cos_inner - cos_outer)
         t = min(max(t, 0.0), 1.0)
         s = t * t
-    e = rec[L_EXPONENT]
     if e != 0.0 and s != 0.0:
         s *= max(cos_theta, 0.0) ** e
     return s
 
 
-@njit(cache=True)
-def light_arrival(rec, x0, x1, x2):
-    """(lx, ly, lz, dist, Er, Eg, Eb) for a point light, spot or directional light at x.
+@njit(cache=True, nogil=True)
+def light_arrival_at(lights, i, x0, x1, x2):
+    """(lx, ly, lz, dist, Er, Eg, Eb) for light record ``lights[i]`` (a point light, spot or
+    directional light) at x.
 
     l is the unit vector toward the light, dist the distance to it (inf for directional), E the
-    illuminance (lux) on a surface facing the light, without visibility.
+    illuminance (lux) on a surface facing the light, without visibility. The record is read in
+    place (a row view per call would cost more than the formula in a per-pixel loop).
     """
-    kind = rec[L_TYPE]
+    kind = lights[i, L_TYPE]
     if kind == LIGHT_DIRECTIONAL:
-        return (-rec[L_DIR], -rec[L_DIR + 1], -rec[L_DIR + 2], math.inf,
-                rec[L_RGB], rec[L_RGB + 1], rec[L_RGB + 2])
-    dx = rec[L_POS] - x0
-    dy = rec[L_POS + 1] - x1
-    dz = rec[L_POS + 2] - x2
+        return (-lights[i, L_DIR], -lights[i, L_DIR + 1], -lights[i, L_DIR + 2], math.inf,
+                lights[i, L_RGB], lights[i, L_RGB + 1], lights[i, L_RGB + 2])
+    dx = lights[i, L_POS] - x0
+    dy = lights[i, L_POS + 1] - x1
+    dz = lights[i, L_POS + 2] - x2
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
     if d <= 0.0:
         return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
     lx = dx / d
     ly = dy / d
     lz = dz / d
-    k = distance_attenuation(rec, d)
+    k = distance_attenuation(lights[i, L_FALLOFF], lights[i, L_KC], lights[i, L_KL], lights[i, L_KQ],
+                             lights[i, L_RANGE], d)
     if kind == LIGHT_SPOT:
-        k *= spot_factor(rec, lx, ly, lz)
-    return lx, ly, lz, d, rec[L_RGB] * k, rec[L_RGB + 1] * k, rec[L_RGB + 2] * k
+        k *= spot_factor(lights[i, L_DIR], lights[i, L_DIR + 1], lights[i, L_DIR + 2], lights[i, L_COS_OUTER],
+                         lights[i, L_COS_INNER], lights[i, L_HARD_EDGE], lights[i, L_EXPONENT], lx, ly, lz)
+    return lx, ly, lz, d, lights[i, L_RGB] * k, lights[i, L_RGB + 1] * k, lights[i, L_RGB + 2] * k
+
+
+@njit(cache=True, nogil=True)
+def light_arrival(rec, x0, x1, x2):
+    """``light_arrival_at`` for a single record ``rec`` (one row of the light records)."""
+    return light_arrival_at(rec.reshape((1, rec.shape[0])), 0, x0, x1, x2)

@@ -17,15 +17,30 @@ from .records import M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_PHONG
 INV_PI = 1.0 / math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def positive_power(x, p):
-    """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (SPEC §3)."""
+    """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (SPEC §3).
+
+    A whole p up to 4096 is raised by repeated squaring (a few multiplications, within a few
+    ulps of pow); any other p goes through pow.
+    """
     if x <= 0.0:
         return 0.0
+    if p >= 0.0 and p <= 4096.0:
+        k = int(p)
+        if k == p:
+            r = 1.0
+            b = x
+            while k > 0:
+                if k & 1:
+                    r *= b
+                b *= b
+                k >>= 1
+            return r
     return x ** p
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     """max(0, v·r)^p with the reflection vector r = −l + 2(n·l)n."""
     ndl2 = 2.0 * (n0 * l0 + n1 * l1 + n2 * l2)
@@ -35,7 +50,7 @@ def phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     return positive_power(v0 * r0 + v1 * r1 + v2 * r2, p)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     """max(0, n·h)^p with the halfway vector h = (v + l)/|v + l|; a zero sum gives no specular."""
     h0 = v0 + l0
@@ -47,7 +62,7 @@ def blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     return positive_power((n0 * h0 + n1 * h1 + n2 * h2) / hl, p)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     if model == MODEL_PHONG:
         return phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
@@ -56,7 +71,7 @@ def specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def specular_normalization(model, p):
     """The factor that makes ks·factor·lobe an energy-conserving BRDF (per steradian)."""
     if model == MODEL_PHONG:
@@ -79,7 +94,7 @@ def brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, p, spec_norm, n0,
     return kd0 * a + ks0 * s, kd1 * a + ks1 * s, kd2 * a + ks2 * s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm):
     """(a, b) with the normalized BRDF f = kd·a + ks·b per sr (SPEC §3): a = 1/π, b = spec_norm·lobe.
 

@@ -1,0 +1,64 @@
+"""Shading points lit in batches: flat triangles' centroids, Gouraud vertices and, where area
+lights or textures are in the scene, Phong samples too (see ``shade.py``).
+
+Only scenes that have them pay for them (and compile these kernels): a scene of Phong-shaded
+surfaces under point, spot and directional lights is lit sample by sample in ``resolve.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..shading.local import shade_points
+from ..shading.records import M_KD, REFLECTION_NORMALIZED
+from .area import shade_area_lights
+from .parallel import run_chunks
+from .shade import assign_points, fill_points, point_textures
+from .shadows import light_visibility
+
+
+def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick):
+    """Number, place and light the shading points of the G-buffer ``g``.
+
+    Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo) for ``resolve``:
+    sample_point (H, W, S) is −1 for samples lit in resolve (all Phong samples unless
+    ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance.
+    """
+    st = cs.settings
+    cam = cs.camera
+    P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
+    sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
+        g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
+        phong_points)
+    X = np.empty((n_points, 3))
+    NS = np.empty((n_points, 3))
+    NO = np.empty((n_points, 3))
+    V = np.empty((n_points, 3))
+    pmat = np.empty(n_points, dtype=np.int32)
+    fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
+                cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
+    if any(m.kd_texture is not None for m in cs.material_list):
+        ptex = np.empty((n_points, 3))
+        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
+                       cs.textures, cs.tex_info, ptex)
+    else:
+        ptex = np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
+    tick("shading points")
+
+    if st.shadows:
+        vis = light_visibility(ray_scene, X, NS, NO, cs.lights, cs.extent, threads)
+    else:
+        vis = np.ones((n_points, cs.lights.shape[0]))
+    tick("shadows")
+
+    terms = np.empty((n_points, 12))
+    if n_points:
+        run_chunks(shade_points, max(1, min(4 * threads, n_points // 4096)), threads, X, NS, V, pmat, ptex,
+                   cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
+        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, reflection == REFLECTION_NORMALIZED,
+                          threads)
+    albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
+    if n_points == 0:
+        # resolve indexes these only through points; keep them non-empty for its signature
+        terms, NS, X, albedo = np.zeros((1, 12)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
+    return sample_point, tri_point, vert_point, terms, NS, X, np.ascontiguousarray(albedo)
