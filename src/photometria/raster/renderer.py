@@ -9,7 +9,8 @@ import numpy as np
 from ..shading.records import AREA_COLS, M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
 from .parallel import run_chunks
 from .rasterize import rasterize
-from .resolve import AOV_CHANNELS, shade_resolve
+from .phong import shade_phong_rows
+from .resolve import AOV_CHANNELS
 from .samples import pixel_sample_offsets
 
 # The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
@@ -84,6 +85,12 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
             if n:
                 occluded = ray_scene.occluded(org[:n], dirs[:n], tfar[:n], 1)
                 ray_index = index[:n]
+        if not needs_points:
+            shade_phong_rows(j0, j1, *args[:7], cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient,
+                             occluded, ray_index, inline_shadows, cam.eye, cam.forward, cam.orthographic,
+                             background, rgb, chans, depth, want)
+            return
+        from .resolve import shade_resolve
         shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, occluded,
                       ray_index, inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
                       cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic,

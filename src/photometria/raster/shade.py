@@ -21,7 +21,7 @@ from ..shading.records import M_KD_TEXTURE, SHADING_FLAT, SHADING_PHONG
 from ..shading.texture import sample_texture
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def view_vector(x0, x1, x2, eye, fwd, ortho):
     """v: unit vector from x to the eye; the reverse view direction for an orthographic camera."""
     if ortho:
@@ -35,7 +35,7 @@ def view_vector(x0, x1, x2, eye, fwd, ortho):
     return d0 / d, d1 / d, d2 / d
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
     """1 where triangle t faces away from the eye as seen from its corner c (normals flip), else 0."""
     k = F[t, c]
@@ -43,7 +43,7 @@ def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
     return 1 if NG[t, 0] * v0 + NG[t, 1] * v1 + NG[t, 2] * v2 < 0.0 else 0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def phong_point(t, b1, b2, F, P, N, NG, eye, fwd, ortho):
     """A Phong sample's shading point: position x, the interpolated and renormalized normal n
     turned toward the eye (the face normal where the interpolation vanishes), the view vector v

@@ -1,6 +1,6 @@
 """Light arriving at a point (SPEC §2): the illuminance E_i and the direction l_i.
 
-``light_arrival_at`` dispatches on the record's type code to the falloff and spot-cone factors.
+``arrival`` dispatches on the light's type code to the falloff and spot-cone factors.
 Shared by flat, Gouraud and Phong shading and by the path tracer's next-event estimation.
 Visibility is not included here: the caller multiplies by the shadow ray's answer.
 """
@@ -16,7 +16,7 @@ from .records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER, L_COS_O
                       LIGHT_DIRECTIONAL, LIGHT_SPOT)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def distance_attenuation(mode, kc, kl, kq, rng, d):
     """att(d): 1/d² (Lambert's second law), 1, or OpenGL's 1/(kc + kl·d + kq·d²); times glTF's range window."""
     if mode == FALLOFF_INVERSE_SQUARE:
@@ -33,7 +33,7 @@ def distance_attenuation(mode, kc, kl, kq, rng, d):
     return att
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, e, lx, ly, lz):
     """s(θ) for a spot light pointing along a, θ the angle between a and −l (glTF cone, OpenGL exponent)."""
     cos_theta = -(a0 * lx + a1 * ly + a2 * lz)
@@ -48,34 +48,44 @@ def spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, e, lx, ly, lz):
     return s
 
 
-@njit(cache=True, nogil=True)
-def light_arrival_at(lights, i, x0, x1, x2):
-    """(lx, ly, lz, dist, Er, Eg, Eb) for light record ``lights[i]`` (a point light, spot or
-    directional light) at x.
+@njit(cache=True, nogil=True, inline="always")
+def arrival(kind, q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard_edge,
+            exponent, x0, x1, x2):
+    """(lx, ly, lz, dist, Er, Eg, Eb) at x of a light given by its record's fields (position q,
+    direction a, colour·intensity c, ...; see records.py).
 
     l is the unit vector toward the light, dist the distance to it (inf for directional), E the
-    illuminance (lux) on a surface facing the light, without visibility. The record is read in
-    place (a row view per call would cost more than the formula in a per-pixel loop).
+    illuminance (lux) on a surface facing the light, without visibility.
     """
-    kind = lights[i, L_TYPE]
     if kind == LIGHT_DIRECTIONAL:
-        return (-lights[i, L_DIR], -lights[i, L_DIR + 1], -lights[i, L_DIR + 2], math.inf,
-                lights[i, L_RGB], lights[i, L_RGB + 1], lights[i, L_RGB + 2])
-    dx = lights[i, L_POS] - x0
-    dy = lights[i, L_POS + 1] - x1
-    dz = lights[i, L_POS + 2] - x2
+        return -a0, -a1, -a2, math.inf, c0, c1, c2
+    dx = q0 - x0
+    dy = q1 - x1
+    dz = q2 - x2
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
     if d <= 0.0:
         return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
     lx = dx / d
     ly = dy / d
     lz = dz / d
-    k = distance_attenuation(lights[i, L_FALLOFF], lights[i, L_KC], lights[i, L_KL], lights[i, L_KQ],
-                             lights[i, L_RANGE], d)
+    k = distance_attenuation(falloff, kc, kl, kq, rng, d)
     if kind == LIGHT_SPOT:
-        k *= spot_factor(lights[i, L_DIR], lights[i, L_DIR + 1], lights[i, L_DIR + 2], lights[i, L_COS_OUTER],
-                         lights[i, L_COS_INNER], lights[i, L_HARD_EDGE], lights[i, L_EXPONENT], lx, ly, lz)
-    return lx, ly, lz, d, lights[i, L_RGB] * k, lights[i, L_RGB + 1] * k, lights[i, L_RGB + 2] * k
+        k *= spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, exponent, lx, ly, lz)
+    return lx, ly, lz, d, c0 * k, c1 * k, c2 * k
+
+
+@njit(cache=True, nogil=True)
+def light_arrival_at(lights, i, x0, x1, x2):
+    """``arrival`` for light record ``lights[i]`` (a point light, spot or directional light) at x.
+
+    The record is read in place (a row view per call would cost more than the formula in a
+    per-pixel loop).
+    """
+    return arrival(lights[i, L_TYPE], lights[i, L_POS], lights[i, L_POS + 1], lights[i, L_POS + 2],
+                   lights[i, L_DIR], lights[i, L_DIR + 1], lights[i, L_DIR + 2],
+                   lights[i, L_RGB], lights[i, L_RGB + 1], lights[i, L_RGB + 2], lights[i, L_FALLOFF],
+                   lights[i, L_KC], lights[i, L_KL], lights[i, L_KQ], lights[i, L_RANGE], lights[i, L_COS_OUTER],
+                   lights[i, L_COS_INNER], lights[i, L_HARD_EDGE], lights[i, L_EXPONENT], x0, x1, x2)
 
 
 @njit(cache=True, nogil=True)

@@ -17,7 +17,7 @@ from .records import M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_PHONG
 INV_PI = 1.0 / math.pi
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def positive_power(x, p):
     """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (SPEC §3).
 
@@ -40,29 +40,41 @@ def positive_power(x, p):
     return x ** p
 
 
-@njit(cache=True, nogil=True)
-def phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
-    """max(0, v·r)^p with the reflection vector r = −l + 2(n·l)n."""
+@njit(cache=True, nogil=True, inline="always")
+def phong_base(n0, n1, n2, l0, l1, l2, v0, v1, v2):
+    """v·r with the reflection vector r = −l + 2(n·l)n."""
     ndl2 = 2.0 * (n0 * l0 + n1 * l1 + n2 * l2)
     r0 = ndl2 * n0 - l0
     r1 = ndl2 * n1 - l1
     r2 = ndl2 * n2 - l2
-    return positive_power(v0 * r0 + v1 * r1 + v2 * r2, p)
+    return v0 * r0 + v1 * r1 + v2 * r2
 
 
-@njit(cache=True, nogil=True)
-def blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
-    """max(0, n·h)^p with the halfway vector h = (v + l)/|v + l|; a zero sum gives no specular."""
+@njit(cache=True, nogil=True, inline="always")
+def phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
+    """max(0, v·r)^p with the reflection vector r = −l + 2(n·l)n."""
+    return positive_power(phong_base(n0, n1, n2, l0, l1, l2, v0, v1, v2), p)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def blinn_phong_base(n0, n1, n2, l0, l1, l2, v0, v1, v2):
+    """n·h with the halfway vector h = (v + l)/|v + l|; 0 where the sum vanishes (no specular)."""
     h0 = v0 + l0
     h1 = v1 + l1
     h2 = v2 + l2
     hl = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
     if hl < 1e-12:
         return 0.0
-    return positive_power((n0 * h0 + n1 * h1 + n2 * h2) / hl, p)
+    return (n0 * h0 + n1 * h1 + n2 * h2) / hl
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def blinn_phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
+    """max(0, n·h)^p with the halfway vector h = (v + l)/|v + l|; a zero sum gives no specular."""
+    return positive_power(blinn_phong_base(n0, n1, n2, l0, l1, l2, v0, v1, v2), p)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     if model == MODEL_PHONG:
         return phong_lobe(n0, n1, n2, l0, l1, l2, v0, v1, v2, p)
@@ -71,7 +83,7 @@ def specular_lobe(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p):
     return 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def specular_normalization(model, p):
     """The factor that makes ks·factor·lobe an energy-conserving BRDF (per steradian)."""
     if model == MODEL_PHONG:
@@ -94,7 +106,7 @@ def brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, p, spec_norm, n0,
     return kd0 * a + ks0 * s, kd1 * a + ks1 * s, kd2 * a + ks2 * s
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm):
     """(a, b) with the normalized BRDF f = kd·a + ks·b per sr (SPEC §3): a = 1/π, b = spec_norm·lobe.
 
