@@ -56,7 +56,8 @@ class _Pixel:
         # The whole frame's numbering, so that each point keeps the index the image used (the
         # soft-shadow samples of area lights are hashed by it).
         sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
-            g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0])
+            g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
+            True)
         X = np.empty((n_points, 3)); NS = np.empty((n_points, 3)); NO = np.empty((n_points, 3))
         V = np.empty((n_points, 3)); pmat = np.empty(n_points, dtype=np.int32)
         fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,

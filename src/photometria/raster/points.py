@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..shading.local import shade_points
+from ..shading.local import shade_points_chunk
 from ..shading.records import M_KD, REFLECTION_NORMALIZED
 from .area import shade_area_lights
 from .parallel import run_chunks
@@ -53,7 +53,7 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
 
     terms = np.empty((n_points, 12))
     if n_points:
-        run_chunks(shade_points, max(1, min(4 * threads, n_points // 4096)), threads, X, NS, V, pmat, ptex,
+        run_chunks(shade_points_chunk, max(1, min(4 * threads, n_points // 4096)), threads, X, NS, V, pmat, ptex,
                    cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
         shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, reflection == REFLECTION_NORMALIZED,
                           threads)

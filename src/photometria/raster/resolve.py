@@ -19,7 +19,7 @@ from numba import njit
 
 from ..shading.area import emitted_cosine_at
 from ..shading.local import shade_sample
-from ..shading.records import A_RADIANCE, M_KD, SHADING_FLAT, SHADING_PHONG
+from ..shading.records import A_RADIANCE, LIGHT_COLS, M_KD, MATERIAL_COLS, SHADING_FLAT, SHADING_PHONG
 from .shade import gouraud_side, phong_point
 
 # Indices of the resolve output channels; the renderer names them. ``want`` has one flag per
@@ -194,3 +194,14 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                         o = chans[c]
                         for d in range(3):
                             o[j, i, d] = acc[3 * c + d] * inv_s
+
+
+def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, tri_shading, albedo,
+            tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want):
+    """``shade_resolve`` of the whole G-buffer from shading-point terms only (every Phong sample
+    has its point in ``sample_point``): the form ``explain`` uses for one pixel."""
+    n_tris = F.shape[0]
+    shade_resolve(0, g_tri.shape[0], g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, np.zeros(max(n_tris, 1), np.int32),
+                  np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), np.zeros(0, np.bool_),
+                  np.zeros(0, np.int64), False, sample_point, tri_point, vert_point, terms, NS, X, albedo, tri_light,
+                  area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want)

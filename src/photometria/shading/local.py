@@ -8,6 +8,7 @@ or pixels). It writes the three terms separately so the renderer can output them
 from __future__ import annotations
 
 
+import numpy as np
 from numba import njit
 
 from .lights import light_arrival_at
@@ -89,7 +90,7 @@ def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, tex, lights, vis, refle
 
 
 @njit(cache=True, nogil=True)
-def shade_points(chunk, n_chunks, X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
+def shade_points_chunk(chunk, n_chunks, X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
     """shade_sample for every row of a chunk: X, N, V are (P, 3) positions, shading normals and
     view vectors, ``point_tex`` (P, 3) the kd texture colour at each point (ones where untextured),
     ``vis`` (P, n_lights), ``terms`` (P, 12) the output."""
@@ -102,3 +103,9 @@ def shade_points(chunk, n_chunks, X, N, V, point_mat, point_tex, materials, ligh
                          V[q, 0], V[q, 1], V[q, 2])
         for k in range(12):
             terms[q, k] = r[k]
+
+
+def shade_points(X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
+    """``shade_points_chunk`` over all rows at once (for a few points: no threads)."""
+    shade_points_chunk(0, 1, X, N, V, point_mat, point_tex, materials, lights, np.ascontiguousarray(vis),
+                       reflection, ca, terms)
