@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 import time
 
 
@@ -25,6 +26,10 @@ class Progress:
     Nothing is printed during the first ``delay`` seconds, so quick renders stay silent; nothing at
     all when the stream is not a terminal or when ``enabled`` is false (``--quiet``). :meth:`close`
     erases the bar, so that what is printed next (the summary, or an error) starts a clean line.
+
+    While a kernel is being compiled (the first use of a feature after installing: numba keeps
+    the machine code in its cache afterwards), the line says so and names the kernel, since the
+    bar itself cannot move then.
     """
 
     WIDTH = 30
@@ -37,6 +42,11 @@ class Progress:
         self.delay = delay
         self.start = time.monotonic()
         self.shown = False
+        self.stage = self.stages[0] if self.stages else ""
+        self.fraction = 0.0
+        self._compiling = []
+        self._lock = threading.Lock()
+        self._listener = _CompileListener(self) if self.enabled else None
 
     def __call__(self, stage: str, fraction: float | None = None):
         estimate = fraction is not None
@@ -47,15 +57,21 @@ class Progress:
                 stage = self.stages[self.done] if self.done < len(self.stages) else "done"
         if not self.enabled:
             return
-        elapsed = time.monotonic() - self.start
-        if elapsed < self.delay:
-            return
         try:
             fraction = min(max(float(fraction), 0.0), 1.0)
         except (TypeError, ValueError):
             return
         if fraction != fraction:  # NaN
             return
+        self.stage, self.fraction = stage, fraction
+        if self._compiling:
+            stage = f"compiling {self._compiling[-1]}… (first use only)"
+        elif time.monotonic() - self.start < self.delay:
+            return
+        self._draw(stage, fraction, estimate)
+
+    def _draw(self, stage, fraction, estimate=False):
+        elapsed = time.monotonic() - self.start
         filled = int(round(self.WIDTH * fraction))
         eta = ""
         if estimate and 0.0 < fraction < 1.0:
@@ -69,8 +85,25 @@ class Progress:
             return
         self.shown = True
 
+    def compiling(self, name: str, started: bool):
+        """A kernel's compilation starts or ends (called by numba's event hook, from any thread)."""
+        with self._lock:
+            if started:
+                self._compiling.append(name)
+            elif name in self._compiling:
+                self._compiling.remove(name)
+            if not self.enabled:
+                return
+            if self._compiling:
+                self._draw(f"compiling {self._compiling[-1]}… (first use only)", self.fraction)
+            elif self.shown:
+                self._draw(self.stage, self.fraction)
+
     def close(self):
         """Erase the bar (if one was drawn)."""
+        if self._listener is not None:
+            self._listener.remove()
+            self._listener = None
         if self.shown:
             self.shown = False
             try:
@@ -85,3 +118,48 @@ class Progress:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+class _CompileListener:
+    """Tells a Progress when numba starts and ends compiling one of photometria's kernels."""
+
+    def __init__(self, progress):
+        try:
+            from numba.core import event
+        except ImportError:  # an older or newer numba without the event API: no notice
+            self._event = None
+            return
+        self._event = event
+        progress_ref = progress
+
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                name = _kernel_name(ev)
+                if name:
+                    progress_ref.compiling(name, True)
+
+            def on_end(self, ev):
+                name = _kernel_name(ev)
+                if name:
+                    progress_ref.compiling(name, False)
+
+        self._listener = Listener()
+        event.register("numba:compile", self._listener)
+
+    def remove(self):
+        if self._event is not None:
+            try:
+                self._event.unregister("numba:compile", self._listener)
+            except (ValueError, KeyError):
+                pass
+            self._event = None
+
+
+def _kernel_name(ev) -> str:
+    """'raster.phong.shade_phong_rows' for a photometria kernel; '' for numba's own helpers."""
+    data = ev.data if isinstance(getattr(ev, "data", None), dict) else {}
+    func = getattr(data.get("dispatcher"), "py_func", None)
+    module = getattr(func, "__module__", "") or ""
+    if not module.startswith("photometria."):
+        return ""
+    return f"{module.removeprefix('photometria.')}.{func.__name__}"
