@@ -25,11 +25,12 @@ import numpy as np
 from numba import njit
 
 from .parallel import run_chunks
+from .topology import back_face_cull
 
 BAND = 8  # rows per band
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _span(chunk, n_chunks, n):
     return chunk * n // n_chunks, (chunk + 1) * n // n_chunks
 
@@ -63,7 +64,7 @@ def project_vertices(chunk, n_chunks, P, eye, fwd, right, up, ortho, sx_den, sy_
         sy[k] = (1.0 - py) * 0.5 * H
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _pixel_range(lo, hi, off_min, off_max, n):
     """Pixels whose sample positions (i + offset) may fall in [lo, hi]."""
     a = int(math.ceil(lo - off_max))
@@ -75,7 +76,7 @@ def _pixel_range(lo, hi, off_min, off_max, n):
     return a, b
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _screen_box(x0, y0, x1, y1, x2, y2, W, H, off_min_x, off_max_x, off_min_y, off_max_y, box, k):
     """box[k] = (i0, i1, j0, j1), the pixel rectangle of a screen triangle; i0 = −1 if it has none."""
     box[k, 0] = -1
@@ -256,6 +257,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
             g_tri[j, :, :] = -1
             g_key[j, :, :] = -np.inf
     n_tris = F.shape[0]
+    no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     for t in range(n_tris):
         i0 = box[t, 0]
         if i0 < 0:
@@ -272,7 +274,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
                 w0 = 1.0; w1 = 1.0; w2 = 1.0
             else:
                 w0 = 1.0 / zc[a]; w1 = 1.0 / zc[b]; w2 = 1.0 / zc[c]
-            _draw(t, -1, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
+            _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
                   i0, box[t, 1], max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
                   sample_off, g_tri, g_b1, g_b2, g_key)
     for q in range(piece_tri.shape[0]):
@@ -315,7 +317,8 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     """Resolve visibility of the compiled scene's triangles for every pixel sample.
 
     ``state``: the caller's namespace for buffers kept between frames (see ``render_raster``);
-    ``cull``: (M,) bool, triangles whose back faces may be dropped (None: none).
+    ``cull``: (M,) bool, triangles whose back faces may be dropped (None: those of closed
+    surfaces seen from outside, ``topology.back_face_cull``).
     """
     cam = cs.camera
     W, H, S = width, height, sample_off.shape[0]
@@ -346,6 +349,8 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     bounds = (float(offx.min()), float(offx.max()), float(offy.min()), float(offy.max()))
     box = _scratch(state, "t_box", (nt, 4), np.int32)
     needs_clip = _scratch(state, "t_clip", (nt,), np.uint8)
+    if cull is None:
+        cull = back_face_cull(cs, state, zc, near)
     if cull is None:
         cull = np.zeros(1, dtype=np.bool_) if nt == 0 else _no_cull(state, nt)
     n_chunks = max(1, min(4 * threads, (nt + 8191) // 8192))
