@@ -6,6 +6,10 @@ Each measurement is a new Python process (this interpreter, photometria importab
 * **cold** — the folder is empty, so every ``@njit(cache=True)`` kernel is compiled;
 * **warm** — the same folder again, after the cold run filled it, so the kernels load from the cache.
 
+It also reports each process's CPU seconds (compilation runs on one thread, so on a machine
+shared with other jobs the CPU time is close to the wall time a quiet machine would take) and
+the load average when it ended.
+
 The child reports the time to ``import photometria``, to build the demo scene
 (``photometria.demo.demo_scene()``), the first ``render`` (with its per-stage times from
 ``progress=``, so one sees which stage's kernels cost most to compile or load), and a second
@@ -24,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -66,14 +71,20 @@ print(json.dumps({"import": t1 - t0, "scene": t2 - t1, "first": first, "first_st
 
 def run_child(cache_dir, overrides):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps(overrides)], env=env,
                           capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"child failed:\n{proc.stderr[-4000:]}")
     row = json.loads(proc.stdout.strip().splitlines()[-1])
     row["process"] = wall
+    # CPU seconds of the whole process (all threads): compilation is single-threaded, so on a
+    # machine shared with other jobs this is close to what the wall time would be on a quiet one.
+    row["process_cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    row["load"] = os.getloadavg()[0]
     return row
 
 
@@ -117,6 +128,8 @@ def main(argv=None):
     print(f"| s | cold cache | warm cache (median of {len(warm)}) |")
     print("| --- | ---: | ---: |")
     for key, label in (("process", "whole process (interpreter start-up included)"),
+                       ("process_cpu", "whole process, CPU seconds (all threads)"),
+                       ("load", "load average (1 min) when it ended"),
                        ("import", "import photometria"), ("scene", "demo_scene()"),
                        ("first", "first render()"), ("second", "second render(), same process")):
         print(f"| {label} | {cold[key]:.2f} | {med(key):.2f} |")

@@ -430,6 +430,7 @@ def render_llvmpipe(vertices, faces, normals, width, height, camera, lights, mat
         img = img[::-1, :, :3].astype(np.float32)   # GL's row 0 is the bottom
         if not float_target:
             img /= 255.0
+        render_llvmpipe.last_times = times  # every timed frame, for callers that want more than the median
         return statistics.median(times), np.ascontiguousarray(img)
     finally:
         for r in reversed(resources):
@@ -551,7 +552,8 @@ def main(argv=None):
         if args.json:
             import json
             print(json.dumps({"mesh": mesh, "width": w, "height": h, "shading": shading, "triangles": len(fcs),
-                              "ms": sec * 1e3, "frames": args.frames, "warmup": args.warmup,
+                              "ms": sec * 1e3, "ms_min": min(render_llvmpipe.last_times) * 1e3,
+                              "frames": args.frames, "warmup": args.warmup,
                               "target": "RGBA8" if args.rgba8 else "RGBA32F", "renderer": info["renderer"],
                               "LP_NUM_THREADS": info["LP_NUM_THREADS"], "image": path}), flush=True)
             continue

@@ -68,6 +68,11 @@ def _render_module():
 
 
 RENDER_MODULE = _render_module()
+try:
+    import photometria.session as _session
+    COMPILE_MODULE = _session if hasattr(_session, "compile_scene") else RENDER_MODULE
+except ImportError:
+    COMPILE_MODULE = RENDER_MODULE
 # The function pm.render forwards to (taken from its module, which works in both layouts).
 render = RENDER_MODULE.render
 
@@ -112,7 +117,8 @@ class _Probe:
 
     @contextlib.contextmanager
     def installed(self):
-        mod_render, mod_rays = RENDER_MODULE, photometria.trace.rays
+        # compile_scene is called from the render session's module (older trees: from render's).
+        mod_render, mod_rays = COMPILE_MODULE, photometria.trace.rays
         real_compile, real_rayscene = mod_render.compile_scene, mod_rays.RayScene
         probe = self
 
@@ -217,8 +223,8 @@ def run_peer(peer_python, case_index, frames, warmup, outdir, lp_threads, meshes
                                                  shading=shading, frames=frames, ambient=scenes.AMBIENT,
                                                  warmup=warmup)
         info = peer_llvmpipe.renderer_info()
-        return {"ms": sec * 1e3, "renderer": info["renderer"], "LP_NUM_THREADS": info["LP_NUM_THREADS"],
-                "image": img}
+        return {"ms": sec * 1e3, "ms_min": min(peer_llvmpipe.render_llvmpipe.last_times) * 1e3,
+                "renderer": info["renderer"], "LP_NUM_THREADS": info["LP_NUM_THREADS"], "image": img}
     env = dict(os.environ)
     env.setdefault("LP_NUM_THREADS", str(lp_threads))
     cmd = [peer_python, os.path.join(HERE, "peer_llvmpipe.py"), "--json", "--case", str(case_index),
@@ -269,6 +275,7 @@ def main(argv=None):
                     help="photometria's threads (default all cores); also LP_NUM_THREADS unless that is set")
     ap.add_argument("--save", metavar="DIR", help="write both images of each case as PFM")
     ap.add_argument("--json-out", metavar="FILE", help="write the results as JSON")
+    ap.add_argument("--no-demo", action="store_true", help="skip the demo scene's 640×480 frame time")
     args = ap.parse_args(argv)
 
     peer_python, how = find_peer_python(args.peer_python)
@@ -277,7 +284,8 @@ def main(argv=None):
     cases = args.case if args.case else list(range(len(scenes.CASES)))
     tmp = tempfile.mkdtemp(prefix="raster_vs_llvmpipe-")
     print(f"# photometria {pm.__version__}: {threads} thread(s) of {os.cpu_count()} cores | peer: {how} | "
-          f"LP_NUM_THREADS={lp_threads} | median of {args.repeats} after {args.warmup} warm-up", flush=True)
+          f"LP_NUM_THREADS={lp_threads} | median of {args.repeats} after {args.warmup} warm-up | "
+          f"load average {os.getloadavg()[0]:.1f}", flush=True)
 
     meshes, results = {}, []
     breakdown = None
@@ -311,6 +319,9 @@ def main(argv=None):
             row["llvmpipe_ms"] = peer["ms"]
             row["peer_renderer"] = peer["renderer"]
             row["ratio"] = row["photometria_ms"] / peer["ms"]
+            # The fastest frame of each: on a machine shared with other jobs, the least disturbed.
+            row["llvmpipe_min_ms"] = peer.get("ms_min", peer["ms"])
+            row["ratio_min"] = min(row["photometria_runs_ms"]) / row["llvmpipe_min_ms"]
             if "photometria_shadows_ms" in row:
                 row["ratio_shadows"] = row["photometria_shadows_ms"] / peer["ms"]
             med, p99, mx, n_both, n_one = compare(ours, peer["image"], ours_cover)
@@ -326,7 +337,8 @@ def main(argv=None):
                   if "photometria_shadows_ms" in row else "")
             print(f"case {k}: {mesh_name} {w}x{h} {shading}: photometria {row['photometria_ms']:8.1f} ms "
                   f"(min {min(row['photometria_runs_ms']):.0f}), "
-                  f"llvmpipe {peer['ms']:7.1f} ms, ratio {row['ratio']:.1f}x{sh}; rel diff median {med:.1e}, "
+                  f"llvmpipe {peer['ms']:7.1f} ms (min {row['llvmpipe_min_ms']:.0f}), ratio {row['ratio']:.2f}x "
+                  f"(of the minima {row['ratio_min']:.2f}x){sh}; rel diff median {med:.1e}, "
                   f"p99 {p99:.1e}", flush=True)
             if k == 0:
                 breakdown = (row, mesh)
@@ -336,15 +348,15 @@ def main(argv=None):
 
     # ---- the table
     print()
-    print("| case | photometria ms | llvmpipe ms | ratio | photometria + shadows ms | ratio | "
+    print("| case | photometria ms | llvmpipe ms | ratio | ratio of the minima | photometria + shadows ms | ratio | "
           "rel. diff median / p99 (pixels both cover) |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
     for r in results:
         tris = f"{r['triangles'] / 1e6:.0f}M" if r["triangles"] >= 500_000 else f"{r['triangles'] / 1e3:.0f}k"
         sh = (f"{r['photometria_shadows_ms']:.0f} | {r['ratio_shadows']:.1f}"
               if "photometria_shadows_ms" in r else "– | –")
         print(f"| {tris} tris, {r['width']}×{r['height']}, {r['shading']} | {r['photometria_ms']:.0f} | "
-              f"{r['llvmpipe_ms']:.1f} | {r['ratio']:.1f} | {sh} | {r['rel_diff_median']:.1e} / "
+              f"{r['llvmpipe_ms']:.1f} | {r['ratio']:.2f} | {r['ratio_min']:.2f} | {sh} | {r['rel_diff_median']:.1e} / "
               f"{r['rel_diff_p99']:.1e} ({r['pixels_both']:,} px; {r['pixels_one_only']} px one side only) |")
     if results:
         print(f"\npeer: {results[0]['peer_renderer']}")
@@ -390,10 +402,21 @@ def main(argv=None):
         row["alone_ms"] = {"compile_scene": t_compile * 1e3, "build_object": t_build * 1e3,
                            "clean_mesh": t_clean * 1e3, "RayScene": t_ray * 1e3, "Object": t_obj * 1e3}
 
+    # The viewer's case: the demo scene (shadows on, three lights, six objects) at 640×480.
+    demo = None
+    if not args.no_demo:
+        from photometria.demo import demo_scene
+        scene = demo_scene().with_render(width=640, height=480)
+        sec, _, _, secs = time_photometria(scene, args.repeats, args.warmup)
+        demo = {"ms": sec * 1e3, "min_ms": min(secs) * 1e3, "fps": 1.0 / sec}
+        print(f"\ndemo scene 640x480 (shadows on): {demo['ms']:.1f} ms/frame (min {demo['min_ms']:.1f}), "
+              f"{demo['fps']:.1f} frames/s; load average {os.getloadavg()[0]:.1f}")
+
     if args.json_out:
         with open(args.json_out, "w") as fh:
             json.dump({"threads": threads, "cpu_count": os.cpu_count(), "LP_NUM_THREADS": lp_threads,
-                       "repeats": args.repeats, "warmup": args.warmup, "results": results}, fh, indent=1)
+                       "repeats": args.repeats, "warmup": args.warmup, "results": results, "demo": demo},
+                      fh, indent=1)
 
 
 if __name__ == "__main__":

@@ -61,6 +61,7 @@ RENDER = {
 MESHES = {
     "sphere_1m": {"radius": 1.0, "count": (500, 500)},   # 996,000 triangles, 498,002 vertices
     "sphere_10k": {"radius": 1.0, "count": (50, 50)},    # 9,600 triangles, 4,802 vertices
+    "sphere_100k": {"radius": 1.0, "count": (158, 158)},  # 98,592 triangles (the viewer's case)
 }
 
 # The benchmark cases: (mesh, width, height, shading); PEERS.md gives llvmpipe's figures for them.
@@ -70,6 +71,7 @@ CASES = [
     ("sphere_1m", 1920, 1080, "flat"),
     ("sphere_10k", 1920, 1080, "phong"),
     ("sphere_1m", 512, 512, "phong"),
+    ("sphere_100k", 640, 480, "phong"),
 ]
 
 SCENE = {

@@ -17,7 +17,7 @@ from .records import (A_AREA, A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE,
                       A_TWO_SIDED, AREA_DISK, AREA_MESH)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def concentric_disk(u1, u2):
     """Shirley & Chiu (1997): the unit square onto the unit disk, preserving area and strata."""
     a = 2.0 * u1 - 1.0
@@ -78,7 +78,7 @@ def sample_area_light(rec, tris, tri_cdf, u1, u2):
     return y0, y1, y2, m0, m1, m2, (1.0 / area if area > 0.0 else 0.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def triangle_normal(tris, t):
     """Unit geometric normal of sampling triangle t (counter-clockwise)."""
     e0 = tris[t, 1, 0] - tris[t, 0, 0]; e1 = tris[t, 1, 1] - tris[t, 0, 1]; e2 = tris[t, 1, 2] - tris[t, 0, 2]
@@ -92,7 +92,7 @@ def triangle_normal(tris, t):
     return c0 / ln, c1 / ln, c2 / ln
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def emitted_cosine_at(rec, m0, m1, m2, dx, dy, dz):
     """cos θ_l of a unit direction d leaving the light (normal m at that point) toward x, or 0 where
     the light does not emit that way (one-sided lights emit toward m only)."""

@@ -73,7 +73,7 @@ def clip_polygon(R, count, m0, m1, m2, out):
     return k
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _edge_frame(R, i, j):
     """Unit v_i, the unit s_i toward v_j in their plane, the angle Θ and the unit v_i × v_j."""
     la = math.sqrt(R[i, 0] ** 2 + R[i, 1] ** 2 + R[i, 2] ** 2)
@@ -144,7 +144,7 @@ def solid_angle(R, count):
     return abs(total)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _cos_power_integrals(psi, m_max, K):
     """K[m] = ∫₀^ψ cos^m t dt for m = 0..m_max (the standard reduction formula)."""
     c = math.cos(psi)
@@ -235,7 +235,7 @@ def arvo_moments(R, count, w0, w1, w2, v0, v1, v2, p, want_double, scratch):
     return max(I[p], 0.0), max(Jp, 0.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _lobe_integrand(model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, weight_cos, u0, u1, u2):
     """The specular integrand at unit direction u: lobe(u), times n·u when ``weight_cos``."""
     cos_n = n0 * u0 + n1 * u1 + n2 * u2

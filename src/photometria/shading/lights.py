@@ -90,5 +90,8 @@ def light_arrival_at(lights, i, x0, x1, x2):
 
 @njit(cache=True, nogil=True)
 def light_arrival(rec, x0, x1, x2):
-    """``light_arrival_at`` for a single record ``rec`` (one row of the light records)."""
-    return light_arrival_at(rec.reshape((1, rec.shape[0])), 0, x0, x1, x2)
+    """``arrival`` for a single record ``rec`` (one row of the light records)."""
+    return arrival(rec[L_TYPE], rec[L_POS], rec[L_POS + 1], rec[L_POS + 2], rec[L_DIR], rec[L_DIR + 1],
+                   rec[L_DIR + 2], rec[L_RGB], rec[L_RGB + 1], rec[L_RGB + 2], rec[L_FALLOFF], rec[L_KC], rec[L_KL],
+                   rec[L_KQ], rec[L_RANGE], rec[L_COS_OUTER], rec[L_COS_INNER], rec[L_HARD_EDGE], rec[L_EXPONENT],
+                   x0, x1, x2)

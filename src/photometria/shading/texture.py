@@ -140,7 +140,7 @@ def pack_textures(textures: list) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.concatenate(rows), dtype=np.float32), info
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def wrap_texel(i, n, mode):
     """Integer texel coordinate i wrapped into 0..n−1 by a WRAP_* mode."""
     if mode == WRAP_CLAMP:
@@ -151,7 +151,7 @@ def wrap_texel(i, n, mode):
     return i % n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _reduce(x, mode):
     """x moved by a whole period (2 covers both repeat and mirrored repeat) so that the texel
     arithmetic stays exact for huge coordinates; NaN/inf become 0."""
