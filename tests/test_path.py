@@ -430,3 +430,17 @@ def test_embree_called_from_kernels_agrees_with_embreex():
     empty = RayScene(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int32))
     shoot(empty.embree().handle, org[:10], dirs[:10], tfar[:10], prim[:10], blocked[:10])
     assert np.all(prim[:10] == -1) and not blocked[:10].any()
+
+
+def test_a_fresh_process_path_traces_a_scene_without_triangles_first():
+    """The kernels' Embree symbols must be known to numba's linker before a kernel is compiled or
+    loaded from the disk cache, also when no Embree scene is ever built (no triangles)."""
+    import subprocess
+    import sys
+    code = ("import photometria as pm, numpy as np, warnings; warnings.simplefilter('ignore');"
+            "img = pm.render(pm.Scene(render=pm.RenderSettings(width=8, height=6, renderer='path', spp=2,"
+            " background=(0.2, 0.1, 0.0)))); print(np.allclose(img.rgb, [0.2, 0.1, 0.0]))")
+    for _ in range(2):   # the second run loads the kernels from the disk cache
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-2000:]
+        assert res.stdout.strip() == "True"

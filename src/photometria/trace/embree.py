@@ -128,6 +128,11 @@ class EmbreeScene:
             self._device = None
 
 
+# Load the library now, before any kernel that calls it is compiled or loaded from numba's disk
+# cache: the JIT linker resolves the names below when it links a kernel, even one that a scene
+# without triangles never lets call them.
+library()
+
 # The C functions, by name (resolved by the JIT linker in ``library()``'s process-wide symbols).
 # Pointers pass as uintp: the same register and width as void* on every 64-bit ABI.
 rtc_intersect1 = types.ExternalFunction("rtcIntersect1", types.void(types.uintp, types.uintp, types.uintp))
