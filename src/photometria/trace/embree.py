@@ -186,3 +186,12 @@ def occluded(scene, buf, ib, b, addr, o0, o1, o2, d0, d1, d2, tfar):
     _set_ray(buf, ib, b, o0, o1, o2, d0, d1, d2, tfar)
     rtc_occluded1(scene, addr, 0)
     return buf[b + 8] < 0.0   # Embree sets tfar = −inf on any hit
+
+
+@njit(cache=True, nogil=True)
+def occluded_batch(scene, org, dirs, tfar, a, b, out):
+    """out[i] = occluded(ray i) for i in a … b−1 (float32 origins, directions and tfar)."""
+    buf, ib, k, addr = ray_buffer()
+    for i in range(a, b):
+        out[i] = occluded(scene, buf, ib, k, addr, org[i, 0], org[i, 1], org[i, 2],
+                          dirs[i, 0], dirs[i, 1], dirs[i, 2], tfar[i])

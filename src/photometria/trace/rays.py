@@ -77,12 +77,32 @@ class RayScene:
         return results
 
     def occluded(self, origins, directions, tfar, threads: int = 1) -> np.ndarray:
-        """True where something lies on the segment origin + t·direction, 0 < t < tfar."""
+        """True where something lies on the segment origin + t·direction, 0 < t < tfar.
+
+        Traced by a numba kernel calling ``rtcOccluded1`` itself (no embreex round trip, no
+        per-batch copies), split over ``threads`` Python threads (the kernel releases the GIL)."""
         n = origins.shape[0]
-        if self._scene is None or n == 0:
-            return np.zeros(n, dtype=bool)
-        parts = self._run(origins, directions, tfar, "OCCLUDED", threads)
-        return np.concatenate([np.asarray(p) != -1 for p in parts])
+        out = np.zeros(n, dtype=np.bool_)
+        if self.n_triangles == 0 or n == 0:
+            return out
+        from .embree import occluded_batch
+        handle = self.embree().handle
+        origins = np.ascontiguousarray(origins, dtype=np.float32)
+        directions = np.ascontiguousarray(directions, dtype=np.float32)
+        tfar = np.ascontiguousarray(tfar, dtype=np.float32)
+        threads = max(1, min(int(threads), (n + 4095) // 4096))
+        if threads == 1:
+            occluded_batch(handle, origins, directions, tfar, 0, n, out)
+            return out
+        bounds = np.linspace(0, n, threads + 1).astype(np.int64)
+        pool = [threading.Thread(target=occluded_batch, args=(handle, origins, directions, tfar,
+                                                              int(bounds[k]), int(bounds[k + 1]), out))
+                for k in range(threads)]
+        for th in pool:
+            th.start()
+        for th in pool:
+            th.join()
+        return out
 
     def intersect(self, origins, directions, tfar, threads: int = 1):
         """Closest hits of the rays origin + t·direction, 0 < t < tfar (float32 arrays, n×3 and n).
