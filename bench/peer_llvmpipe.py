@@ -1,6 +1,6 @@
 """The OpenGL peer of photometria's rasterizer: Mesa llvmpipe through moderngl, headless (EGL).
 
-``render_llvmpipe`` draws a triangle mesh with photometria's *classic* Blinn-Phong (SPEC §3),
+``render_llvmpipe`` draws a triangle mesh with photometria's *classic* Blinn-Phong (docs/models/blinn-phong.md),
 
     L = ka·ca + Σ c_i·[kd·max(0, n·l_i) + ks·max(0, n·h_i)^p],   c_i = E_i/π,
 
@@ -11,9 +11,9 @@ interpolated perspective-correct) or "flat" (one colour per triangle, lit at its
 face normal: the mesh is unindexed, each triangle's three vertices carrying its centroid and face
 normal, the way OpenGL programs usually draw flat shading; "flat-gs" gives the same image from the
 indexed mesh through a geometry shader, slower on llvmpipe). Depth test and back-face culling are on; the camera is
-SPEC §5's (vertical fov, look_at, up), so the pixel centres are exactly photometria's.
+docs/conventions.md's (vertical fov, look_at, up), so the pixel centres are exactly photometria's.
 
-Two-sided shading (SPEC §1): the phong fragment shader flips n on back faces (gl_FrontFacing) and
+Two-sided shading (docs/conventions.md): the phong fragment shader flips n on back faces (gl_FrontFacing) and
 the flat shaders turn the face normal toward the eye. With back-face culling on, no back
 face reaches them, and since n_geom·(eye − x) is the same for every x of a triangle's plane, no
 flip can ever apply to a drawn triangle (Gouraud's vertex shader, which cannot see the triangle,
@@ -42,7 +42,7 @@ import numpy as np  # noqa: E402
 SHADINGS = ("phong", "gouraud", "flat", "flat-gs")
 
 # ---------------------------------------------------------------------------------------------
-# Camera (SPEC §5), built with numpy; matrices are row-major here and transposed for GLSL.
+# Camera (docs/conventions.md), built with numpy; matrices are row-major here and transposed for GLSL.
 
 
 def _normalize(v):
@@ -69,7 +69,7 @@ def projection_matrix(fov_deg, aspect, near, far):
     """OpenGL perspective: x_ndc = (x/−z)/(t·aspect), y_ndc = (y/−z)/t, t = tan(fov/2).
 
     With viewport W×H, pixel (i, j-from-top) has its centre at x_ndc = 2(i+½)/W − 1,
-    y_ndc = 1 − 2(j+½)/H, i.e. at image-plane point (x_ndc·t·W/H, y_ndc·t): SPEC §5's mapping.
+    y_ndc = 1 − 2(j+½)/H, i.e. at image-plane point (x_ndc·t·W/H, y_ndc·t): docs/conventions.md's mapping.
     """
     t = math.tan(math.radians(fov_deg) / 2.0)
     m = np.zeros((4, 4))
@@ -442,7 +442,7 @@ def render_llvmpipe(vertices, faces, normals, width, height, camera, lights, mat
 
 
 def reference_sphere(width, height, camera, lights, material, ambient=None, radius=1.0, center=(0, 0, 0)):
-    """Per-pixel (Phong shading) classic Blinn-Phong of an exact sphere, SPEC §5 pixel centres."""
+    """Per-pixel (Phong shading) classic Blinn-Phong of an exact sphere, docs/conventions.md pixel centres."""
     eye = np.asarray(camera["position"], dtype=np.float64)
     f = _normalize(np.asarray(camera.get("look_at", (0, 0, 0)), dtype=np.float64) - eye)
     r = _normalize(np.cross(f, camera.get("up", (0, 1, 0))))

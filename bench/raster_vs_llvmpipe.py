@@ -6,7 +6,7 @@ For each case of ``scenes.CASES`` this script
    ``CAMERA``, ``LIGHTS``, ``AMBIENT``, ``MATERIAL``, ``RENDER`` plus width/height/shading),
 2. times ``photometria.render`` (one warm-up render first, so numba compilation is excluded, then
    the median of ``--repeats`` renders, wall time around the call), with ``shadows = false`` as
-   ``scenes.RENDER`` asks and again with shadows on (SPEC's default, an extra column),
+   ``scenes.RENDER`` asks and again with shadows on (the docs' default, an extra column),
 3. runs the peer right after it (``peer_llvmpipe.py --json --case K --save DIR`` under the
    interpreter of ``--peer-python`` / ``$PEER_PYTHON``, since moderngl is not a photometria
    dependency; imported directly when this interpreter has moderngl and no peer interpreter is

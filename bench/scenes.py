@@ -1,9 +1,9 @@
 """The raster benchmark scene, as plain data, shared by the peer (bench/peer_llvmpipe.py) and photometria.
 
-Everything here is in photometria's units and conventions (SPEC §1-§3, §5): world right-handed
+Everything here is in photometria's units and conventions (docs/conventions.md, docs/lights/point.md, docs/models/blinn-phong.md): world right-handed
 and Y up, fov the vertical field of view in degrees, directional intensity in lux, point
 intensity in candela, ambient radiance in nits, colours linear RGB. The keys are those of a
-scene file's tables (SPEC §6) so the same dicts can be written to TOML or handed to
+scene file's tables (docs/scene-format.md) so the same dicts can be written to TOML or handed to
 photometria's ``Camera``/``DirectionalLight``/``PointLight``/``AmbientLight``/``Material``.
 
 The mesh is not stored: ``build_mesh(name)`` makes it with trimesh's UV sphere, so both sides

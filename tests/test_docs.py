@@ -78,3 +78,15 @@ def test_figures_page_has_every_figure():
         assert re.search(rf"^## {re.escape(name)}$", text, re.M), name
         assert f"](figures/{name}.png)" in text, name
         assert (DOCS / "figures" / f"{name}.png").is_file(), name
+
+
+def test_no_code_cites_a_document_outside_the_repository():
+    """Code, tests and benches cite the reference in docs/, never the contract it was written from."""
+    cites = []
+    for tree in ("src", "tests", "bench", "examples"):
+        for path in (ROOT / tree).rglob("*"):
+            if path.suffix in (".py", ".toml", ".md") and path.is_file():
+                for no, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+                    if re.search(r"SPEC(\.md| §)", line):
+                        cites.append(f"{path.relative_to(ROOT)}:{no}")
+    assert not cites, "cites SPEC: " + ", ".join(cites)

@@ -1,4 +1,4 @@
-"""The raster renderer (SPEC §5 ``raster``): z-buffer visibility, then the lecture's local models."""
+"""The raster renderer (docs/renderers/raster.md): z-buffer visibility, then the lecture's local models."""
 
 from __future__ import annotations
 

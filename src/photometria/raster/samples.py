@@ -1,4 +1,4 @@
-"""Where inside a pixel the raster renderer samples (SPEC §5).
+"""Where inside a pixel the raster renderer samples (docs/renderers/raster.md).
 
 One sample sits at the pixel centre. More samples form a deterministic, well-spread pattern over
 the pixel square: a regular grid when the count is a square number, otherwise the Hammersley

@@ -1,4 +1,4 @@
-"""Area lights (SPEC §2): sampling points on them, and the emitted radiance toward a point.
+"""Area lights (docs/lights/area.md): sampling points on them, and the emitted radiance toward a point.
 
 An area light is a planar polygon (a rectangle or a polygon), a disk, or an emitting mesh part
 (all the triangles of one object part whose material has ``emission``, each with its own normal),

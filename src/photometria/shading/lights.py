@@ -1,4 +1,4 @@
-"""Light arriving at a point (SPEC §2): the illuminance E_i and the direction l_i.
+"""Light arriving at a point (docs/lights/point.md, spot.md, directional.md): the illuminance E_i and the direction l_i.
 
 ``arrival`` dispatches on the light's type code to the falloff and spot-cone factors.
 Shared by flat, Gouraud and Phong shading and by the path tracer's next-event estimation.

@@ -1,4 +1,4 @@
-"""The local illumination models of the lecture at one shading point (SPEC §3).
+"""The local illumination models of the lecture at one shading point (docs/models/lambert.md, phong.md, blinn-phong.md, normalized.md).
 
 ``shade_sample`` is the single place where ambient, diffuse and specular terms are summed over the
 lights; flat, Gouraud and Phong shading differ only in *where* they call it (centroids, vertices

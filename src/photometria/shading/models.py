@@ -1,4 +1,4 @@
-"""Reflection models of SPEC §3, classic and normalized, one small function each.
+"""Reflection models (docs/models/lambert.md, phong.md, blinn-phong.md, normalized.md), classic and normalized, one small function each.
 
 The specular lobes are Phong's max(0, v·r)^p with r = 2(n·l)n − l (Phong 1975) and Blinn's
 max(0, n·h)^p with h = (v + l)/|v + l| (Blinn 1977). The normalized forms divide by the lobes'
@@ -19,7 +19,7 @@ INV_PI = 1.0 / math.pi
 
 @njit(cache=True, nogil=True, inline="always")
 def positive_power(x, p):
-    """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (SPEC §3).
+    """max(0, x)^p, which is 0 wherever x ≤ 0 — p = 0 included (docs/models/lambert.md).
 
     A whole p up to 4096 is raised by repeated squaring (a few multiplications, within a few
     ulps of pow); any other p goes through pow.
@@ -108,7 +108,7 @@ def brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, p, spec_norm, n0,
 
 @njit(cache=True, nogil=True, inline="always")
 def normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm):
-    """(a, b) with the normalized BRDF f = kd·a + ks·b per sr (SPEC §3): a = 1/π, b = spec_norm·lobe.
+    """(a, b) with the normalized BRDF f = kd·a + ks·b per sr (docs/models/normalized.md): a = 1/π, b = spec_norm·lobe.
 
     The one place the normalized BRDF is written; the raster renderer's shade_point and the path
     tracer both use it. Assumes n·l > 0 (the callers check).
@@ -121,7 +121,7 @@ def normalized_weights(model, n0, n1, n2, l0, l1, l2, v0, v1, v2, p, spec_norm):
 
 @njit(cache=True)
 def brdf_normalized(mat, n0, n1, n2, l0, l1, l2, v0, v1, v2):
-    """The normalized BRDF f(l, v) of SPEC §3 (per steradian) for a material record, as (f_r, f_g, f_b).
+    """The normalized BRDF f(l, v) of docs/models/normalized.md (per steradian) for a material record, as (f_r, f_g, f_b).
 
     f = kd/π + ks·specular_normalization·lobe, the lobe Phong's max(0, v·r)^p or Blinn's
     max(0, n·h)^p (none for Lambert). n, l, v are unit vectors; where n·l ≤ 0 the light

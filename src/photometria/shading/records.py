@@ -56,7 +56,7 @@ SHADING_CODES = {"flat": SHADING_FLAT, "gouraud": SHADING_GOURAUD, "phong": SHAD
 REFLECTION_CLASSIC = 0
 REFLECTION_NORMALIZED = 1
 
-# Area-light records: one row of AREA_COLS float64 per area light (SPEC §2). A rectangle or a
+# Area-light records: one row of AREA_COLS float64 per area light (docs/lights/area.md). A rectangle or a
 # polygon is a planar polygon (its vertices in ``area_vertices``), a disk is analytic; an
 # emitting mesh triangle is a polygon of 3 vertices. Every light is also a set of triangles
 # (``area_tris``) for sampling points uniformly by area.
