@@ -193,12 +193,15 @@ class Renderer:
         session = weakref.ref(self)
 
         def compute(name):
-            r = session()
-            if r is None:
-                r = Renderer(scene)
-            with r._lock:
-                rgb, out = r._frame(scene, settings, (name,), transient=scene is not r._scene)
-                return r._image(rgb, out, settings, (name,), None).aovs[name]
+            # The frame was rendered once already, with its warnings: a second pass says nothing.
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PhotometriaWarning)
+                r = session()
+                if r is None:
+                    r = Renderer(scene)
+                with r._lock:
+                    rgb, out = r._frame(scene, settings, (name,), transient=scene is not r._scene)
+                    return r._image(rgb, out, settings, (name,), None).aovs[name]
 
         return (missing, compute) if missing else None
 
