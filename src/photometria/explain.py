@@ -17,8 +17,9 @@ from .errors import PhotometriaError
 from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
 from .raster.resolve import AOV_CHANNELS, resolve
+from .raster.points import place_points
 from .raster.samples import pixel_sample_offsets
-from .raster.shade import assign_points, fill_points, gouraud_side, point_textures
+from .raster.shade import gouraud_side
 from .raster.shadows import light_visibility
 from .shading.lights import light_arrival
 from .shading.local import shade_points
@@ -52,22 +53,10 @@ class _Pixel:
         self.t = int(g.tri[y, x, 0])
         if self.t < 0:
             return
-        P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
+        P, F, NG = cs.positions, cs.faces, cs.face_normals
         # The whole frame's numbering, so that each point keeps the index the image used (the
         # soft-shadow samples of area lights are hashed by it).
-        sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
-            g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
-            True)
-        X = np.empty((n_points, 3)); NS = np.empty((n_points, 3)); NO = np.empty((n_points, 3))
-        V = np.empty((n_points, 3)); pmat = np.empty(n_points, dtype=np.int32)
-        fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
-                    cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
-        if any(m.kd_texture is not None for m in cs.material_list):
-            ptex = np.empty((n_points, 3))
-            point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
-                           cs.textures, cs.tex_info, ptex)
-        else:
-            ptex = np.ones((n_points, 3))
+        sample_point, tri_point, vert_point, X, NS, NO, V, pmat, ptex = place_points(cs, g, True)
         t = self.t
         self.mode = int(cs.tri_shading[t])
         self.g_tri = np.array([[[t]]], dtype=g.tri.dtype)

@@ -17,14 +17,11 @@ from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility
 
 
-def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick):
-    """Number, place and light the shading points of the G-buffer ``g``.
-
-    Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo) for ``resolve``:
-    sample_point (H, W, S) is −1 for samples lit in resolve (all Phong samples unless
-    ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance.
-    """
-    st = cs.settings
+def place_points(cs, g, phong_points: bool):
+    """Number the shading points of the G-buffer ``g`` and place them: (sample_point, tri_point,
+    vert_point, X, NS, NO, V, pmat, ptex) — positions, shading and offset normals, view vectors,
+    materials and kd-texture colours of each point (see ``shade.py``). ``explain`` uses it too, so
+    that a picked pixel's points are the very ones its frame lit."""
     cam = cs.camera
     P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
     sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
@@ -43,6 +40,19 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
                        cs.textures, cs.tex_info, ptex)
     else:
         ptex = np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
+    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat, ptex
+
+
+def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick):
+    """Number, place and light the shading points of the G-buffer ``g``.
+
+    Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo) for ``resolve``:
+    sample_point (H, W, S) is −1 for samples lit in resolve (all Phong samples unless
+    ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance.
+    """
+    st = cs.settings
+    sample_point, tri_point, vert_point, X, NS, NO, V, pmat, ptex = place_points(cs, g, phong_points)
+    n_points = X.shape[0]
     tick("shading points")
 
     if st.shadows:
