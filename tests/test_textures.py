@@ -336,7 +336,7 @@ def test_gltf_base_color_texture_from_a_data_uri(tmp_path):
     expect = ref_bilinear(srgb_decode(TEX8 / 255.0), u, v, WRAP_CLAMP, WRAP_REPEAT) * [0.5, 1.0, 1.0]
     assert np.allclose(image.aovs["albedo"][inside], expect[inside], rtol=1e-4, atol=1e-5)
     # The whole file as a scene (render scene.gltf) carries the texture too.
-    from photometria.io.gltf import load_gltf_scene
+    from photometria.io.gltf_scene import load_gltf_scene
     gscene = load_gltf_scene(path)
     assert gscene.objects[0].material.kd_texture is tex or gscene.objects[0].material.kd_texture is not None
     assert gscene.objects[0].uvs is not None

@@ -183,28 +183,6 @@ def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
     return PhotometriaError(message, expected, key=flag)
 
 
-def set_values(texts) -> dict:
-    """The ``--set PATH=VALUE`` flags → ``{path: value}``; a malformed one names the flag."""
-    from .scene.paths import parse_assignment
-    values = {}
-    for text in texts:
-        try:
-            path, value = parse_assignment(text)
-        except PhotometriaError as e:
-            raise set_error(e) from None
-        values[path] = value
-    return values
-
-
-def set_error(e: PhotometriaError) -> PhotometriaError:
-    """An error of a ``--set`` value, named by the flag and its path: "--set lights.9.intensity: ..."."""
-    if e.key and e.message.startswith(e.key):  # "lights.0.intensity = -1 is out of range"
-        e.message = f"--set {e.message}"
-    e.key = f"--set {e.key}" if e.key else "--set"
-    e.file = None  # a value set by name is not in the scene file
-    return e
-
-
 def _check_flags(overrides: dict) -> None:
     """Check the flags on their own, before any file, so that a bad value names its flag."""
     from .scene import RenderSettings
@@ -232,6 +210,7 @@ def _output_path(args) -> Path:
 
 
 def cmd_render(args) -> int:
+    from .scene.paths import set_error, set_values
     from .image import aov_path
     from .io.images import check_writable
     from .progress import Progress

@@ -613,7 +613,8 @@ def add_parser(sub) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import _check_flags, _overrides, set_error, set_values
+    from .cli import _check_flags, _overrides
+    from .scene.paths import set_error, set_values
     from .progress import Progress
     overrides = _overrides(args)
     _check_flags(overrides)

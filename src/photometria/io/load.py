@@ -35,7 +35,7 @@ def load_any(path, ground=False, width=None, height=None):
         if not p.exists():
             raise PhotometriaError("no such file", "an existing scene or mesh file", file=p)
         if suffix in GLTF_SUFFIXES:  # its cameras and lights (io/gltf.py)
-            from .gltf import load_gltf_scene
+            from .gltf_scene import load_gltf_scene
             return load_gltf_scene(p, width=width, height=height, ground=ground)
         from .bare_mesh import mesh_scene
         return mesh_scene(p, ground=ground, width=width, height=height)

@@ -32,7 +32,7 @@ from .material import Material
 from .objects import SHAPE_PARAMS, Object
 from .settings import RenderSettings
 
-__all__ = ["parse_value", "parse_assignment", "apply_values", "parameter_paths", "plain", "split_path", "TABLES"]
+__all__ = ["parse_value", "parse_assignment", "apply_values", "parameter_paths", "plain", "split_path", "set_values", "set_error", "TABLES"]
 
 TABLES = ("camera", "render", "ambient", "lights", "materials", "objects")
 # Object fields a path may set; vertices/faces/uvs are arrays built in code, not parameters.
@@ -274,3 +274,26 @@ def plain(v):
     if hasattr(v, "__fspath__"):
         return str(v)
     return v
+
+
+# The command line's --set flags (render and sweep).
+
+def set_values(texts) -> dict:
+    """The ``--set PATH=VALUE`` flags → ``{path: value}``; a malformed one names the flag."""
+    values = {}
+    for text in texts:
+        try:
+            path, value = parse_assignment(text)
+        except PhotometriaError as e:
+            raise set_error(e) from None
+        values[path] = value
+    return values
+
+
+def set_error(e: PhotometriaError) -> PhotometriaError:
+    """An error of a ``--set`` value, named by the flag and its path: "--set lights.9.intensity: ..."."""
+    if e.key and e.message.startswith(e.key):  # "lights.0.intensity = -1 is out of range"
+        e.message = f"--set {e.message}"
+    e.key = f"--set {e.key}" if e.key else "--set"
+    e.file = None  # a value set by name is not in the scene file
+    return e
