@@ -111,3 +111,15 @@ def test_glossy_area_quadrature_on_random_configurations():
     assert sum(e[3] > 0.1 for e in errors) > N_CASES // 4
     worst = max(errors)
     assert worst[0] < TOLERANCE, worst
+
+
+def test_the_reference_is_converged():
+    """One more level of uniform subdivision changes the reference by far less than the tolerance."""
+    tri = np.empty((3, 3))
+    for k, (R, m, ln, model, n, v, r, p, wc) in enumerate(_cases()):
+        if k == 6:
+            break
+        args = (ln[0], ln[1], ln[2], model, n[0], n[1], n[2], v[0], v[1], v[2], r[0], r[1], r[2], p, wc)
+        fine, finer = _reference(R, m, *args, LEVELS, tri), _reference(R, m, *args, LEVELS + 1, tri)
+        lobe = 2 * math.pi / (p + 1) * (4.0 if model == MODEL_BLINN_PHONG else 1.0)
+        assert abs(fine - finer) / (abs(finer) + 1e-2 * lobe) < 1e-2 * TOLERANCE, (k, fine, finer)
