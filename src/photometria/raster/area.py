@@ -16,24 +16,24 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.area_exact import area_light_integrals, make_scratch
 from ..shading.models import INV_PI, specular_lobe, specular_normalization
 from ..shading.records import A_RADIANCE, A_VERT_COUNT, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
 from ..trace.rng import hash_uniform
+from .parallel import run_chunks
 
 
-@njit(cache=True, parallel=True)
-def unshadowed_area_terms(X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, p_max,
-                          max_vertices, I1, S):
-    """I1[q, a], S[q, a]: the projected solid angle and specular integral of light a at point q."""
-    n_chunks = min(X.shape[0], 64)
-    for chunk in prange(n_chunks):
-        sc = make_scratch(p_max, max_vertices)
-        for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
-            _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S)
+@njit(cache=True, nogil=True)
+def unshadowed_area_terms(chunk, n_chunks, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris,
+                          normalized, p_max, max_vertices, I1, S):
+    """I1[q, a], S[q, a]: the projected solid angle and specular integral of light a at point q,
+    for the points of this chunk (``parallel.run_chunks``)."""
+    sc = make_scratch(p_max, max_vertices)
+    for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
+        _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S)
 
 
 @njit(cache=True)
@@ -55,9 +55,9 @@ def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, 
         S[q, a] = s
 
 
-@njit(cache=True, parallel=True)
-def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S, n_samples,
-                     normalized, eps, q_offset, org, dirs, tfar, wd, ws):
+@njit(cache=True, nogil=True)
+def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S,
+                     n_samples, normalized, eps, q_offset, org, dirs, tfar, wd, ws):
     """N rays per (point, light) toward stratified points on the light, with the two ratio weights.
 
     Rays that cannot matter get tfar = 0 (Embree then reports them unoccluded) and zero weights.
@@ -65,7 +65,7 @@ def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area
     P = X.shape[0]
     A = area_lights.shape[0]
     grid = int(math.sqrt(n_samples))
-    for q in prange(P):
+    for q in range(chunk * P // n_chunks, (chunk + 1) * P // n_chunks):
         mat = materials[pmat[q]]
         model = int(mat[M_MODEL])
         p = mat[M_P]
@@ -122,13 +122,14 @@ def area_shadow_rays(X, NS, NO, V, pmat, materials, area_lights, area_tris, area
                 tfar[r] = max(dist - 3.0 * eps, 0.0)
 
 
-@njit(cache=True, parallel=True)
-def add_area_terms(pmat, ptex, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows, normalized, terms):
+@njit(cache=True, nogil=True)
+def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows,
+                   normalized, terms):
     """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator
     (``ptex`` (P, 3): the kd texture colour at each point, ones where untextured)."""
     P = I1.shape[0]
     A = I1.shape[1]
-    for q in prange(P):
+    for q in range(chunk * P // n_chunks, (chunk + 1) * P // n_chunks):
         mat = materials[pmat[q]]
         model = int(mat[M_MODEL])
         spec_factor = specular_normalization(model, mat[M_P]) if normalized else INV_PI
@@ -187,8 +188,10 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     S = np.zeros((P, A))
     p_max = int(min(max(cs.materials[:, M_P].max(), 0.0), 4096.0)) if cs.materials.shape[0] else 0
     max_vertices = int(cs.area_lights[:, A_VERT_COUNT].max())
-    unshadowed_area_terms(X, NS, V, pmat, cs.materials, cs.area_lights, cs.area_vertices, cs.area_tris, normalized,
-                          p_max, max_vertices, I1, S)
+    # Chunks of points on the thread pool (serial nogil kernels compile far faster than parallel=True).
+    n_chunks = max(1, min(P, 4 * threads))
+    run_chunks(unshadowed_area_terms, n_chunks, threads, X, NS, V, pmat, cs.materials, cs.area_lights,
+               cs.area_vertices, cs.area_tris, normalized, p_max, max_vertices, I1, S)
     N = st.area_samples
     shadows = st.shadows and ray_scene is not None
     n_rays = P * A * N if shadows else 1
@@ -199,9 +202,10 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     ws = np.zeros(n_rays)
     occluded = np.zeros(n_rays, dtype=np.bool_)
     if shadows:
-        area_shadow_rays(X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris, cs.area_tri_cdf, I1, S, N,
-                         normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws)
+        run_chunks(area_shadow_rays, n_chunks, threads, X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris,
+                   cs.area_tri_cdf, I1, S, N, normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws)
         active = tfar > 0
         if active.any():
             occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)
-    add_area_terms(pmat, ptex, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N, shadows, normalized, terms)
+    run_chunks(add_area_terms, n_chunks, threads, pmat, ptex, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N,
+               shadows, normalized, terms)

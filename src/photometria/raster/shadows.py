@@ -11,18 +11,19 @@ of a point light.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.lights import light_arrival_at
 from ..shading.records import SHADING_PHONG
+from .parallel import run_chunks
 from .shade import phong_point
 
 FAR = 1e30  # tfar for directional lights (float32-safe)
 
 
-@njit(cache=True, parallel=True)
-def count_shadow_rays(X, NS, lights, counts):
-    for q in prange(X.shape[0]):
+@njit(cache=True, nogil=True)
+def count_shadow_rays(chunk, n_chunks, X, NS, lights, counts):
+    for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
         c = 0
         for i in range(lights.shape[0]):
             lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, i, X[q, 0], X[q, 1], X[q, 2])
@@ -31,9 +32,9 @@ def count_shadow_rays(X, NS, lights, counts):
         counts[q] = c
 
 
-@njit(cache=True, parallel=True)
-def fill_shadow_rays(X, NS, NO, lights, start, eps, org, dirs, tfar, ray_point, ray_light):
-    for q in prange(X.shape[0]):
+@njit(cache=True, nogil=True)
+def fill_shadow_rays(chunk, n_chunks, X, NS, NO, lights, start, eps, org, dirs, tfar, ray_point, ray_light):
+    for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
         r = start[q]
         for i in range(lights.shape[0]):
             lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, i, X[q, 0], X[q, 1], X[q, 2])
@@ -101,7 +102,8 @@ def light_visibility(ray_scene, X, NS, NO, lights, extent, threads) -> np.ndarra
     if P == 0 or L == 0 or ray_scene is None:
         return vis
     counts = np.empty(P, dtype=np.int64)
-    count_shadow_rays(X, NS, lights, counts)
+    n_chunks = max(1, min(P, 4 * threads))
+    run_chunks(count_shadow_rays, n_chunks, threads, X, NS, lights, counts)
     start = np.zeros(P, dtype=np.int64)
     np.cumsum(counts[:-1], out=start[1:])
     n = int(counts.sum())
@@ -112,7 +114,8 @@ def light_visibility(ray_scene, X, NS, NO, lights, extent, threads) -> np.ndarra
     tfar = np.empty(n, dtype=np.float32)
     ray_point = np.empty(n, dtype=np.int64)
     ray_light = np.empty(n, dtype=np.int64)
-    fill_shadow_rays(X, NS, NO, lights, start, 1e-5 * extent, org, dirs, tfar, ray_point, ray_light)
+    run_chunks(fill_shadow_rays, n_chunks, threads, X, NS, NO, lights, start, 1e-5 * extent, org, dirs, tfar,
+               ray_point, ray_light)
     hit = ray_scene.occluded(org, dirs, tfar, threads)
     vis[ray_point[hit], ray_light[hit]] = 0.0
     return vis
