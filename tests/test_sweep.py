@@ -223,6 +223,17 @@ def test_resume_renders_only_what_is_missing_or_changed(tmp_path, scene_file):
     assert m["rendered"] == 0
 
 
+def test_resume_checks_the_aov_files_too(tmp_path, scene_file):
+    out = tmp_path / "aovs"
+    vary = {"lights.0.intensity": [4, 8]}
+    m = pm.sweep(scene_file, vary, output=out, aovs=["depth"], format="pfm")
+    assert m["rendered"] == 2 and all("aov_sha256" in f for f in m["frames"])
+    aov = out / m["frames"][1]["aovs"]["depth"]
+    aov.write_bytes(aov.read_bytes()[:-8])  # a truncated AOV file: that frame is rendered again
+    m = pm.sweep(scene_file, vary, output=out, aovs=["depth"], format="pfm", resume=True)
+    assert m["rendered"] == 1
+
+
 def test_resume_notices_an_edited_scene_file(tmp_path, scene_file):
     out = tmp_path / "edited"
     pm.sweep(scene_file, {"lights.0.intensity": [4, 8]}, output=out)

@@ -399,6 +399,7 @@ def render_frame(source: SceneSource, frame: Frame, overrides: dict, folder: str
              "sha256": file_sha256(out), "seconds": round(seconds, 4)}
     if frame.aov_files:
         entry["aovs"] = dict(frame.aov_files)
+        entry["aov_sha256"] = {name: file_sha256(Path(folder) / f) for name, f in frame.aov_files.items()}
     return entry
 
 
@@ -433,12 +434,13 @@ def _still_good(entry: dict | None, frame: Frame, folder: Path) -> bool:
         return False
     if (entry.get("aovs") or {}) != frame.aov_files:
         return False
+    sums = entry.get("aov_sha256") or {}
     try:
         if file_sha256(folder / frame.file) != entry.get("sha256"):
             return False
+        return all(file_sha256(folder / f) == sums.get(name) for name, f in frame.aov_files.items())
     except OSError:
         return False
-    return all((folder / f).is_file() for f in frame.aov_files.values())
 
 
 class _Manifest:
