@@ -49,6 +49,20 @@ def _distance_and_emission(x0, x1, x2, t, tri_light, area_lights, has_emitters, 
     return dist
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _point_radiance(q, terms, NS, albedo, want_aovs, acc):
+    """Shading point q's radiance toward the eye (ambient + diffuse + specular, RGB); adds its AOV
+    channels to ``acc`` when they are wanted. A Phong sample's own point and a flat triangle's."""
+    if want_aovs:
+        for k in range(12):
+            acc[k] += terms[q, k]
+        for d in range(3):
+            acc[12 + d] += NS[q, d]
+            acc[15 + d] += albedo[q, d]
+    return (terms[q, 0] + terms[q, 3] + terms[q, 6], terms[q, 1] + terms[q, 4] + terms[q, 7],
+            terms[q, 2] + terms[q, 5] + terms[q, 8])
+
+
 @njit(cache=True, nogil=True)
 def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_material, materials, lights,
                   reflection, ca, occluded, ray_index, has_vis, sample_point, tri_point, vert_point, terms, NS,
@@ -106,15 +120,10 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                 if mode == SHADING_PHONG:
                     q = sample_point[j, i, s] if per_sample_points else -1
                     if q >= 0:
-                        c0 += terms[q, 0] + terms[q, 3] + terms[q, 6]
-                        c1 += terms[q, 1] + terms[q, 4] + terms[q, 7]
-                        c2 += terms[q, 2] + terms[q, 5] + terms[q, 8]
-                        if want_aovs:
-                            for k in range(12):
-                                acc[k] += terms[q, k]
-                            for d in range(3):
-                                acc[12 + d] += NS[q, d]
-                                acc[15 + d] += albedo[q, d]
+                        r0, r1, r2 = _point_radiance(q, terms, NS, albedo, want_aovs, acc)
+                        c0 += r0
+                        c1 += r1
+                        c2 += r2
                         x0 = X[q, 0]
                         x1 = X[q, 1]
                         x2 = X[q, 2]
@@ -138,16 +147,10 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                             for d in range(3):
                                 acc[15 + d] += materials[m, M_KD + d]
                 elif mode == SHADING_FLAT:
-                    q = tri_point[t]
-                    c0 += terms[q, 0] + terms[q, 3] + terms[q, 6]
-                    c1 += terms[q, 1] + terms[q, 4] + terms[q, 7]
-                    c2 += terms[q, 2] + terms[q, 5] + terms[q, 8]
-                    if want_aovs:
-                        for k in range(12):
-                            acc[k] += terms[q, k]
-                        for d in range(3):
-                            acc[12 + d] += NS[q, d]
-                            acc[15 + d] += albedo[q, d]
+                    r0, r1, r2 = _point_radiance(tri_point[t], terms, NS, albedo, want_aovs, acc)
+                    c0 += r0
+                    c1 += r1
+                    c2 += r2
                 else:
                     qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
                     qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]

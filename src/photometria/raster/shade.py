@@ -121,29 +121,11 @@ def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_mat
                 if q < 0:
                     continue
                 t = g_tri[j, i, s]
-                b1 = g_b1[j, i, s]
-                b2 = g_b2[j, i, s]
-                b0 = 1.0 - b1 - b2
-                a = F[t, 0]
-                b = F[t, 1]
-                c = F[t, 2]
-                n0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
-                n1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
-                n2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
-                ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-                g0 = NG[t, 0]
-                g1 = NG[t, 1]
-                g2 = NG[t, 2]
-                if ln > 0.0:
-                    n0 /= ln; n1 /= ln; n2 /= ln
-                else:
-                    n0 = g0; n1 = g1; n2 = g2
-                for d in range(3):
-                    X[q, d] = b0 * P[a, d] + b1 * P[b, d] + b2 * P[c, d]
-                v0, v1, v2 = view_vector(X[q, 0], X[q, 1], X[q, 2], eye, fwd, ortho)
-                sgn = 1.0 if g0 * v0 + g1 * v1 + g2 * v2 >= 0.0 else -1.0
-                NS[q, 0] = sgn * n0; NS[q, 1] = sgn * n1; NS[q, 2] = sgn * n2
-                NO[q, 0] = sgn * g0; NO[q, 1] = sgn * g1; NO[q, 2] = sgn * g2
+                x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F, P, N, NG,
+                                                                      eye, fwd, ortho)
+                X[q, 0] = x0; X[q, 1] = x1; X[q, 2] = x2
+                NS[q, 0] = n0; NS[q, 1] = n1; NS[q, 2] = n2
+                NO[q, 0] = sgn * NG[t, 0]; NO[q, 1] = sgn * NG[t, 1]; NO[q, 2] = sgn * NG[t, 2]
                 V[q, 0] = v0; V[q, 1] = v1; V[q, 2] = v2
                 pmat[q] = tri_material[t]
     # Flat: per triangle, at the centroid, with the face normal.
