@@ -31,6 +31,7 @@ from photometria.viewer.engine import Engine
 from photometria.viewer.orbit import orbit, pick_overlay, project, zoom
 from photometria.viewer.presets import PRESETS, preset_scene
 from photometria.viewer.websocket import WebSocket, accept_key, ConnectionClosed
+from viewer_scene import scene_toml, small_scene
 
 URL_LINE = re.compile(r"^photometria: viewer at http://127\.0\.0\.1:(\d+)/\?token=([A-Za-z0-9_-]{20,})$")
 
@@ -284,48 +285,7 @@ def test_every_preset_is_a_valid_scene_with_a_valid_compare():
 
 
 # --- the engine ---------------------------------------------------------------------------------------
-SCENE_TOML = """\
-[camera]
-position = [0, 2.0, 3.5]
-look_at = [0, 0.3, 0]
-fov = 45
-
-[render]
-width = 64
-height = 48
-
-[[lights]]
-type = "point"
-position = [1.0, 2.5, 1.5]
-intensity = 4
-
-[materials.matte]
-model = "lambert"
-kd = 0.6
-
-[materials.shiny]
-model = "phong"
-kd = [0.5, 0.3, 0.2]
-ks = 0.3
-p = 20
-
-[[objects]]
-shape = "plane"
-size = 6
-material = "matte"
-
-[[objects]]
-shape = "sphere"
-radius = 0.5
-segments = 24
-translate = [0, 0.5, 0]
-material = "shiny"
-"""
-
-
-def small_scene():
-    from photometria.io.scene_toml import parse_scene
-    return parse_scene(SCENE_TOML, "small.toml")
+SCENE_TOML = scene_toml()
 
 
 class Recorder:

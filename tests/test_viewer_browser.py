@@ -30,6 +30,7 @@ from photometria.image import srgb_decode
 from photometria.scene.paths import parameter_paths
 from photometria.viewer import frames as fr
 from photometria.viewer.controls import settable
+from viewer_scene import scene_toml, small_scene
 
 CHROMIUM = "/usr/bin/chromium"
 REQUIRED = os.environ.get("PHOTOMETRIA_REQUIRE_BROWSER") == "1"
@@ -48,48 +49,12 @@ W, H = 128, 96
 URL_LINE = re.compile(r"^photometria: viewer at (http://127\.0\.0\.1:(\d+)/\?token=([A-Za-z0-9_-]+))$")
 TIMEOUT = 120_000  # ms; the first frame of a fresh install compiles photometria's kernels
 
-SCENE_TOML = f"""\
-[camera]
-position = [0, 2.0, 3.5]
-look_at = [0, 0.3, 0]
-fov = 45
-
-[render]
-width = {W}
-height = {H}
-
-[[lights]]
-type = "point"
-position = [1.0, 2.5, 1.5]
-intensity = 4
-
-[materials.matte]
-model = "lambert"
-kd = 0.6
-
-[materials.shiny]
-model = "phong"
-kd = [0.5, 0.3, 0.2]
-ks = 0.3
-p = 20
-
-[[objects]]
-shape = "plane"
-size = 6
-material = "matte"
-
-[[objects]]
-shape = "sphere"
-radius = 0.5
-segments = 24
-translate = [0, 0.5, 0]
-material = "shiny"
-"""
+SCENE_TOML = scene_toml(W, H)
 
 
 def scene():
-    from photometria.io.scene_toml import parse_scene
-    return parse_scene(SCENE_TOML, "small.toml")
+    return small_scene(W, H)
+
 
 
 @pytest.fixture(scope="module")
