@@ -17,6 +17,7 @@ nav:
       - Lambert: models/lambert.md
       - Phong: models/phong.md
       - Blinn-Phong: models/blinn-phong.md
+      - Oren-Nayar: models/oren-nayar.md
       - Normalized BRDFs: models/normalized.md
   - Shading and normals: shading.md
   - Light sources:

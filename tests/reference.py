@@ -210,6 +210,25 @@ def positive_power(x, p):
     return np.where(x > 0.0, np.maximum(x, 1e-300) ** p, 0.0)
 
 
+def oren_nayar_factor(n, l, v, roughness_deg):
+    """Oren & Nayar (1994), docs/models/oren-nayar.md: f/(kd/π) = A + B·max(0, cos(φ_v − φ_l))·sin α·tan β,
+    written from the angles themselves (θ = arccos(n·ω), φ from the tangent-plane projections)."""
+    s2 = math.radians(roughness_deg) ** 2
+    A = 1.0 - 0.5 * s2 / (s2 + 0.33)
+    B = 0.45 * s2 / (s2 + 0.09)
+    th_l = np.arccos(np.clip(dot(n, l), -1.0, 1.0))
+    th_v = np.arccos(np.clip(dot(n, v), 0.0, 1.0))
+    alpha = np.maximum(th_l, th_v)
+    beta = np.minimum(th_l, th_v)
+    pl = l - dot(n, l)[..., None] * n
+    pv = v - dot(n, v)[..., None] * n
+    nl = np.linalg.norm(pl, axis=-1)
+    nv = np.linalg.norm(pv, axis=-1)
+    ok = (nl > 1e-9) & (nv > 1e-9)
+    cos_phi = np.where(ok, dot(pl, pv) / np.where(ok, nl * nv, 1.0), 0.0)
+    return A + B * np.maximum(0.0, cos_phi) * np.sin(alpha) * np.tan(np.minimum(beta, 1.5707963))
+
+
 def shade(X, n, v, material, lights, ca, reflection="classic", vis=None):
     """Radiance leaving X toward v, split into the terms of the local model (each (N, 3)).
 
@@ -249,7 +268,10 @@ def shade(X, n, v, material, lights, ca, reflection="classic", vis=None):
             lobe = np.zeros(N)
             norm = 0.0
         lobe = np.where(front, lobe, 0.0)
-        out["illuminance"] += E * cos_p[:, None]
+        # Oren-Nayar: the diffuse term times its factor, the same BRDF classic and normalized.
+        g = oren_nayar_factor(n, l, v, material.roughness) if model == "oren-nayar" else np.ones(N)
+        cos_p = cos_p * g
+        out["illuminance"] += E * np.where(front, cos_l, 0.0)[:, None]
         if reflection == "classic":
             c = E / math.pi
             out["diffuse"] += c * kd * cos_p[:, None]

@@ -326,3 +326,20 @@ def test_degenerate_emitter_triangles_emit_nothing_and_divide_by_nothing():
     for renderer in ("raster", "path"):
         img = pm.render(scene, renderer=renderer, spp=4)
         assert np.isfinite(img.rgb).all() and img.rgb.max() > 0
+
+
+def test_nothing_to_cast_a_shadow_means_no_shadow_even_at_grazing_angles():
+    """A tilted rectangle light over an open plane: nothing lies between any point and the light,
+    so the shadowed image equals the unshadowed one. Points far out see the light nearly edge-on;
+    shadow rays parallel to x → y but started off the surface once met the light's own plane before
+    their end there (a margin of 3·eps along the ray is eps/sin(grazing) short), and came out black."""
+    scene = pm.Scene(
+        camera=pm.Camera(position=(0.0, 2.4, 1.8), look_at=(0.0, 0.0, -0.2), fov=45),
+        lights=[pm.AreaLight(shape="rectangle", center=(0.6, 1.0, -0.2), u=(0.8, 0.0, 0.0), v=(0.0, 0.3, 0.6),
+                             intensity=6.0)],
+        objects=[pm.Object(shape="plane", params={"size": 10.0}, material=pm.Material(kd=0.8))],
+        render=pm.RenderSettings(width=40, height=30))
+    lit = pm.render(scene, aovs=["illuminance"])
+    free = pm.render(scene, shadows=False, aovs=["illuminance"])
+    assert (free.aovs["illuminance"] > 0).mean() > 0.5
+    np.testing.assert_allclose(lit.aovs["illuminance"], free.aovs["illuminance"], rtol=1e-6, atol=1e-9)

@@ -28,6 +28,7 @@ COLUMNS = {
     "models": ["model", "mean_radiance"],
     "phong-exponents": ["p", "highlight_halfwidth_deg"],
     "phong-vs-blinn": ["p_phong", "p_blinn_matched"],
+    "oren-nayar": ["roughness_deg", "limb_ratio"],
     "shading-modes": ["mode", "peak_radiance"],
     "normals": ["normals", "distinct_normals", "mean_radiance"],
     "lights": ["light", "E_lx"],
@@ -203,6 +204,21 @@ def _phong_model(nz):
     from photometria.figures import shading as s
     c = s.E / math.pi
     return c * (s.KD * np.maximum(nz, 0.0) + s.KS * np.maximum(2.0 * nz * nz - 1.0, 0.0) ** s.P)
+
+
+def test_oren_nayar_limb_ratio_is_the_closed_form(figs):
+    """Headlit (l = v): L(θ) ∝ A cos θ + B sin²θ, so L(60°)/L(0) = (A/2 + 3B/4)/A; Lambert's 0.5 at σ = 0.
+    1e-4 covers the linear interpolation between the row's pixels (measured: within 3e-6)."""
+    rows = sorted((float(k), v) for k, v in table(figs, "oren-nayar").items())
+    assert len(rows) >= 5 and rows[0][0] == 0.0
+    assert rows[0][1][0] == pytest.approx(0.5, abs=1e-4)   # Lambert: cos 60°
+    prev = 0.0
+    for sigma, (ratio,) in rows:
+        s2 = math.radians(sigma) ** 2
+        A, B = 1 - 0.5 * s2 / (s2 + 0.33), 0.45 * s2 / (s2 + 0.09)
+        assert ratio == pytest.approx((A / 2 + 0.75 * B) / A, abs=1e-4), sigma
+        assert ratio > prev
+        prev = ratio
 
 
 def test_shading_modes_peaks(figs):

@@ -24,7 +24,7 @@ from photometria.scene import AreaLight
 from photometria.shading import records as R
 from photometria.shading.area import sample_area_light
 from photometria.shading.models import brdf_normalized
-from photometria.trace.rng import pixel_key, sobol2, stratified2
+from photometria.sampling.rng import pixel_key, sobol2, stratified2
 from photometria.trace import sampling as S
 
 ALPHA = 1e-3          # significance level of the χ² tests

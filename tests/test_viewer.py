@@ -260,7 +260,7 @@ def test_every_parameter_of_the_demo_has_a_control_except_file_names():
     kinds = {p: c["kind"] for p, c in controls.items()}
     assert kinds["materials.jade.p"] == "number" and controls["materials.jade.p"]["scale"] == "log"
     assert kinds["materials.jade.model"] == "choice"
-    assert controls["materials.jade.model"]["choices"] == ["lambert", "phong", "blinn-phong"]
+    assert controls["materials.jade.model"]["choices"] == ["lambert", "phong", "blinn-phong", "oren-nayar"]
     assert kinds["materials.jade.kd"] == "color" and kinds["lights.0.position"] == "vector"
     assert kinds["render.shadows"] == "bool" and controls["render.shading"]["choices"] == ["flat", "gouraud", "phong"]
     assert controls["render.model"]["choices"][0] is None  # "as each material says"

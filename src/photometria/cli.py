@@ -17,6 +17,7 @@ from pathlib import Path
 from . import __version__
 from .errors import PhotometriaError, PhotometriaWarning, did_you_mean, error_line, warning_line
 from .io.load import load_any
+from .shading.models import MODEL_NAMES
 
 
 
@@ -93,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", help="output file .png | .exr | .pfm (default: SCENE-NAME.png here)")
     r.add_argument("--renderer", help='"raster" | "path"')
     r.add_argument("--shading", help='"flat" | "gouraud" | "phong"')
-    r.add_argument("--model", help='override every material\'s model: "lambert" | "phong" | "blinn-phong"')
+    r.add_argument("--model", help="override every material's model: " + " | ".join(f'"{m}"' for m in MODEL_NAMES))
     r.add_argument("--normals", help='override every object\'s normals: "face" | "vertex" | "auto"')
     r.add_argument("--reflection", help='"classic" | "normalized"')
     r.add_argument("--width", type=_int("--width 640"))

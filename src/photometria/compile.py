@@ -18,6 +18,7 @@ from .geometry.polygon import newell_normal
 from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
 from .scene.material import Material
 from .shading import records as R
+from .shading.models import model_module
 from .shading.texture import pack_textures
 
 
@@ -72,7 +73,8 @@ class CompiledScene:
 def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.ndarray:
     """A material record; ``kd_texture`` is the row of ``tex_info`` of its texture (−1: none)."""
     row = np.zeros(R.MATERIAL_COLS)
-    row[R.M_MODEL] = R.MODEL_CODES[model_override or m.model]
+    model = model_module(model_override or m.model)
+    row[R.M_MODEL] = model.CODE
     row[R.M_KA:R.M_KA + 3] = m.ka
     row[R.M_KD:R.M_KD + 3] = m.kd
     row[R.M_KS:R.M_KS + 3] = m.ks
@@ -82,6 +84,7 @@ def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.
     row[R.M_TWO_SIDED] = 1.0 if m.two_sided else 0.0
     row[R.M_KD_TEXTURE] = kd_texture
     row[R.M_KA_TEXTURED] = 1.0 if kd_texture >= 0 and tuple(m.ka) == tuple(m.kd) else 0.0
+    row[R.M_PARAM:R.M_PARAM + 2] = model.pack(m)
     return row
 
 

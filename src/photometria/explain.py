@@ -18,7 +18,7 @@ from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
 from .raster.resolve import AOV_CHANNELS, resolve
 from .raster.points import place_points
-from .raster.samples import pixel_sample_offsets
+from .sampling.pixel import pixel_sample_offsets
 from .raster.shade import gouraud_side
 from .raster.shadows import light_visibility
 from .shading.lights import light_arrival
@@ -202,7 +202,7 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> di
         "shading_points": [_vec(p) for p in px.X],
         "reflection": st.reflection,
         "material": {"name": material.name, "model": model, "ka": _vec(material.ka), "kd": _vec(material.kd),
-                     "ks": _vec(material.ks), "p": float(material.p)},
+                     "ks": _vec(material.ks), "p": float(material.p), "roughness": float(material.roughness)},
         "ambient": _vec(ch_amb[_CH["ambient"]:_CH["ambient"] + 3]),
         "emission": _vec(chans[_CH["emission"]:_CH["emission"] + 3]),
         "lights": entries,

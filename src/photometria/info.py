@@ -7,6 +7,7 @@ import numpy as np
 from . import compile as compile_module
 from .compile import compile_scene
 from .scene import AreaLight, DirectionalLight, Material, PointLight, SpotLight
+from .shading.models import model_params
 
 
 def _fmt(v) -> str:
@@ -76,7 +77,8 @@ def summarize(scene, name=None) -> str:
     materials = [m for m in _distinct_materials(cs.material_list) if internal is None or m != internal]
     lines.append(f"materials: {len(materials)}")
     for m in materials:
-        spec = f", ks {_fmt(m.ks)}, p {m.p:g}" if m.model != "lambert" else ""
+        spec = "".join(f", {k} {_fmt(getattr(m, k)) if k == 'ks' else format(getattr(m, k), 'g')}"
+                       for k in model_params(m.model))
         if m.is_emitter:
             spec += f", emission {_fmt(m.emission)} nits" + (", two-sided" if m.two_sided else "")
         if m.kd_texture is not None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import aovs, global_illumination, laws, lights, lobes, models, shading
+from . import aovs, global_illumination, laws, lights, lobes, models, oren_nayar, shading
 from ._base import FigureData
 
 
@@ -35,6 +35,7 @@ FIGURES = {s.name: s for s in (
     _spec(models, "models", models.models, models.plot_models, (9.0, 3.9)),
     _spec(lobes, "phong-exponents", lobes.phong_exponents, lobes.plot_phong_exponents, (8.0, 5.2)),
     _spec(lobes, "phong-vs-blinn", lobes.phong_vs_blinn, lobes.plot_phong_vs_blinn, (8.0, 5.2)),
+    _spec(oren_nayar, "oren-nayar", oren_nayar.oren_nayar_figure, oren_nayar.plot_oren_nayar, (10.0, 3.0)),
     _spec(shading, "shading-modes", shading.shading_modes, shading.plot_shading_modes, (7.5, 4.2)),
     _spec(shading, "normals", shading.normals, shading.plot_normals, (5.5, 5.6)),
     _spec(lights, "lights", lights.lights, lights.plot_lights, (9.0, 4.0)),

@@ -31,7 +31,7 @@ from ..errors import PhotometriaError, did_you_mean, warn
 from ..scene import (AmbientLight, Camera, Material, Object, RenderSettings, Scene)
 from ..scene._checks import choice
 from ..scene.lights import LIGHT_TYPES
-from ..scene.material import MODELS
+from ..shading.models import REGISTRY, all_params
 from ..scene.objects import SHAPE_PARAMS, SHAPES
 
 __all__ = ["load_scene", "parse_scene"]
@@ -380,21 +380,21 @@ class _Loader:
         t = self.table(t, path, "[materials.NAME]" if path[0] == "materials" else "material = {...}")
         self.check_keys(t, path, MATERIAL_KEYS, "a material")
         m = self.build(Material, path, name=name, **t)
-        if m.model == "lambert":
-            idle = [k for k in ("ks", "p") if k in t]
-            if idle:
-                self.warn(path, f'{" and ".join(idle)} do{"es" if len(idle) == 1 else ""} '
-                          f'nothing for model = "lambert" (they apply to ' + " and ".join(MODELS[1:]) + ")",
-                          at=(idle[0],))
+        # A key of another model (ks, p, roughness) does nothing for this one: say so, and whose it is.
+        idle = [k for k in all_params() if k in t and k not in REGISTRY[m.model].PARAMS]
+        if idle:
+            users = [name for name, mod in REGISTRY.items() if any(k in mod.PARAMS for k in idle)]
+            self.warn(path, f'{" and ".join(idle)} do{"es" if len(idle) == 1 else ""} '
+                      f'nothing for model = "{m.model}" (they apply to ' + " and ".join(users) + ")",
+                      at=(idle[0],))
         if "two_sided" in t and m.emission is None:
             self.warn(path, "two_sided does nothing without emission", at=("two_sided",))
         return m
 
     def energy(self, path, m: Material):
         """Warn where a material reflects more than it receives under normalized reflection."""
-        total = m.kd if m.model == "lambert" else tuple(d + s for d, s in zip(m.kd, m.ks))
+        what, total = REGISTRY[m.model].energy_sum(m)
         if max(total) > 1 + 1e-9:  # kd = 0.6, ks = 0.4 must not warn for a rounding error
-            what = "kd" if m.model == "lambert" else "kd + ks"
             self.warn(path, f"{what} > 1 is not energy-conserving under normalized reflection")
 
     def objects(self, arr) -> list:

@@ -19,26 +19,28 @@ import numpy as np
 from numba import njit
 
 from ..shading.area import emitted_cosine_at, sample_area_light
-from ..shading.area_exact import area_light_integrals, make_scratch
-from ..shading.models import INV_PI, specular_lobe, specular_normalization
-from ..shading.records import A_RADIANCE, A_VERT_COUNT, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT
-from ..trace.rng import hash_uniform
+from ..shading.area_exact import area_light_terms, make_scratch
+from ..shading.models import INV_PI
+from ..shading.models.dispatch import diffuse_factor, has_specular, lambertian, specular_factor, specular_lobe
+from ..shading.records import A_RADIANCE, A_VERT_COUNT, M_KD, M_KS, M_MODEL, M_P, M_PARAM
+from ..sampling.rng import hash_uniform
 from .parallel import run_chunks
 
 
 @njit(cache=True, nogil=True)
 def unshadowed_area_terms(chunk, n_chunks, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris,
-                          normalized, p_max, max_vertices, I1, S):
-    """I1[q, a], S[q, a]: the projected solid angle and specular integral of light a at point q,
-    for the points of this chunk (``parallel.run_chunks``)."""
+                          normalized, p_max, max_vertices, I1, D, S):
+    """I1[q, a], D[q, a], S[q, a]: the projected solid angle, diffuse and specular integrals of light
+    a at point q (``area_exact.area_light_terms``), for the points of this chunk (``parallel.run_chunks``)."""
     sc = make_scratch(p_max, max_vertices)
     for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
-        _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S)
+        _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc,
+                          I1, D, S)
 
 
 @njit(cache=True)
-def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, S):
-    """One shading point's row of I1 and S (see unshadowed_area_terms)."""
+def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, D, S):
+    """One shading point's row of I1, D and S (see unshadowed_area_terms)."""
     mat = materials[pmat[q]]
     model = int(mat[M_MODEL])
     black = True
@@ -48,20 +50,24 @@ def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, 
     if black:
         return  # reflects nothing (an area light's own surface): I1 = S = 0 as initialized
     for a in range(area_lights.shape[0]):
-        d, s = area_light_integrals(area_lights[a], area_vertices, area_tris, X[q, 0], X[q, 1], X[q, 2],
-                                    NS[q, 0], NS[q, 1], NS[q, 2], V[q, 0], V[q, 1], V[q, 2],
-                                    model, mat[M_P], normalized, sc)
+        d, f, s = area_light_terms(area_lights[a], area_vertices, area_tris, X[q, 0], X[q, 1], X[q, 2],
+                                   NS[q, 0], NS[q, 1], NS[q, 2], V[q, 0], V[q, 1], V[q, 2],
+                                   model, mat[M_P], mat[M_PARAM], mat[M_PARAM + 1], normalized, sc)
         I1[q, a] = d
+        D[q, a] = f
         S[q, a] = s
 
 
 @njit(cache=True, nogil=True)
 def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S,
-                     n_samples, normalized, eps, q_offset, org, dirs, tfar, wd, ws):
-    """N rays per (point, light) toward stratified points on the light, with the two ratio weights.
+                     n_samples, normalized, eps, q_offset, org, dirs, tfar, wd, ws, wf):
+    """N rays per (point, light) toward stratified points on the light, with the ratio weights:
+    ``wd`` the illuminance's (cos), ``ws`` the specular lobe's, and ``wf`` (where it has a row per
+    ray, i.e. some model's diffuse factor is not Lambert's 1) the diffuse term's own.
 
     Rays that cannot matter get tfar = 0 (Embree then reports them unoccluded) and zero weights.
     """
+    own_diffuse = wf.shape[0] == wd.shape[0]
     P = X.shape[0]
     A = area_lights.shape[0]
     grid = int(math.sqrt(n_samples))
@@ -69,6 +75,8 @@ def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights
         mat = materials[pmat[q]]
         model = int(mat[M_MODEL])
         p = mat[M_P]
+        c0 = mat[M_PARAM]
+        c1 = mat[M_PARAM + 1]
         for a in range(A):
             base = (q * A + a) * n_samples
             active = I1[q, a] > 0.0 or S[q, a] > 0.0
@@ -79,6 +87,8 @@ def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights
                 r = base + k
                 wd[r] = 0.0
                 ws[r] = 0.0
+                if own_diffuse:
+                    wf[r] = 0.0
                 tfar[r] = 0.0
                 for c in range(3):
                     org[r, c] = X[q, c]
@@ -109,38 +119,53 @@ def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights
                     continue
                 jac = cos_l / (dist * dist)
                 wd[r] = cos_n * jac
-                if model != MODEL_LAMBERT:
+                if own_diffuse:
+                    wf[r] = wd[r] * diffuse_factor(model, NS[q, 0], NS[q, 1], NS[q, 2], u0, uu1, uu2,
+                                                   V[q, 0], V[q, 1], V[q, 2], c0, c1)
+                if has_specular(model):
                     lobe = specular_lobe(model, NS[q, 0], NS[q, 1], NS[q, 2], u0, uu1, uu2,
                                          V[q, 0], V[q, 1], V[q, 2], p)
                     ws[r] = lobe * (cos_n if normalized else 1.0) * jac
                 side = 1.0 if NO[q, 0] * u0 + NO[q, 1] * uu1 + NO[q, 2] * uu2 >= 0.0 else -1.0
-                for c in range(3):
-                    org[r, c] = X[q, c] + side * eps * NO[q, c]
-                dirs[r, 0] = u0
-                dirs[r, 1] = uu1
-                dirs[r, 2] = uu2
-                tfar[r] = max(dist - 3.0 * eps, 0.0)
+                # The ray aims from the offset origin at y itself: a ray parallel to x → y would
+                # meet a light seen at a grazing angle eps/sin(grazing) before y, inside the margin.
+                o0 = X[q, 0] + side * eps * NO[q, 0]
+                o1 = X[q, 1] + side * eps * NO[q, 1]
+                o2 = X[q, 2] + side * eps * NO[q, 2]
+                e0 = y0 - o0
+                e1 = y1 - o1
+                e2 = y2 - o2
+                de = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+                org[r, 0] = o0
+                org[r, 1] = o1
+                org[r, 2] = o2
+                dirs[r, 0] = e0 / de
+                dirs[r, 1] = e1 / de
+                dirs[r, 2] = e2 / de
+                tfar[r] = max(de - 3.0 * eps, 0.0)
 
 
 @njit(cache=True, nogil=True)
-def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, S, occluded, wd, ws, n_samples, shadows,
-                   normalized, terms):
+def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, D, S, occluded, wd, ws, wf, n_samples,
+                   shadows, normalized, terms):
     """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator
     (``ptex`` (P, 3): the kd texture colour at each point, ones where untextured)."""
+    own_diffuse = wf.shape[0] == wd.shape[0]
     P = I1.shape[0]
     A = I1.shape[1]
     for q in range(chunk * P // n_chunks, (chunk + 1) * P // n_chunks):
         mat = materials[pmat[q]]
         model = int(mat[M_MODEL])
-        spec_factor = specular_normalization(model, mat[M_P]) if normalized else INV_PI
+        spec_factor = specular_factor(model, not normalized, mat[M_P])
         for a in range(A):
             if I1[q, a] <= 0.0 and S[q, a] <= 0.0:
                 continue
             rd = 1.0
             rs = 1.0
+            rf = 1.0
             if shadows:
                 base = (q * A + a) * n_samples
-                nd = 0.0; dd = 0.0; ns = 0.0; ds = 0.0; nv = 0.0
+                nd = 0.0; dd = 0.0; ns = 0.0; ds = 0.0; nv = 0.0; nf = 0.0; df = 0.0
                 for k in range(n_samples):
                     r = base + k
                     vis = 0.0 if occluded[r] else 1.0
@@ -149,14 +174,19 @@ def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, S, o
                     ns += ws[r] * vis
                     ds += ws[r]
                     nv += vis
+                    if own_diffuse:
+                        nf += wf[r] * vis
+                        df += wf[r]
                 fallback = nv / n_samples
                 rd = nd / dd if dd > 0.0 else fallback
                 rs = ns / ds if ds > 0.0 else rd
+                rf = nf / df if own_diffuse and df > 0.0 else rd
             for c in range(3):
                 L = area_lights[a, A_RADIANCE + c]
                 E = L * I1[q, a] * rd
                 terms[q, 9 + c] += E
-                terms[q, 3 + c] += mat[M_KD + c] * ptex[q, c] * INV_PI * E
+                Ed = L * D[q, a] * rf  # E itself where the diffuse factor is Lambert's 1
+                terms[q, 3 + c] += mat[M_KD + c] * ptex[q, c] * INV_PI * Ed
                 terms[q, 6 + c] += mat[M_KS + c] * spec_factor * L * S[q, a] * rs
 
 
@@ -185,13 +215,14 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     if P == 0 or A == 0:
         return
     I1 = np.zeros((P, A))
+    D = np.zeros((P, A))
     S = np.zeros((P, A))
     p_max = int(min(max(cs.materials[:, M_P].max(), 0.0), 4096.0)) if cs.materials.shape[0] else 0
     max_vertices = int(cs.area_lights[:, A_VERT_COUNT].max())
     # Chunks of points on the thread pool (serial nogil kernels compile far faster than parallel=True).
     n_chunks = max(1, min(P, 4 * threads))
     run_chunks(unshadowed_area_terms, n_chunks, threads, X, NS, V, pmat, cs.materials, cs.area_lights,
-               cs.area_vertices, cs.area_tris, normalized, p_max, max_vertices, I1, S)
+               cs.area_vertices, cs.area_tris, normalized, p_max, max_vertices, I1, D, S)
     N = st.area_samples
     shadows = st.shadows and ray_scene is not None
     n_rays = P * A * N if shadows else 1
@@ -200,12 +231,15 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     tfar = np.zeros(n_rays, dtype=np.float32)
     wd = np.zeros(n_rays)
     ws = np.zeros(n_rays)
+    # The diffuse term's own ratio weights, only where some material's diffuse factor is not 1.
+    own_diffuse = any(not lambertian.py_func(int(m[M_MODEL]), m[M_PARAM], m[M_PARAM + 1]) for m in cs.materials)
+    wf = np.zeros(n_rays if own_diffuse and n_rays > 1 else 1)
     occluded = np.zeros(n_rays, dtype=np.bool_)
     if shadows:
         run_chunks(area_shadow_rays, n_chunks, threads, X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris,
-                   cs.area_tri_cdf, I1, S, N, normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws)
+                   cs.area_tri_cdf, I1, S, N, normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws, wf)
         active = tfar > 0
         if active.any():
             occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)
-    run_chunks(add_area_terms, n_chunks, threads, pmat, ptex, cs.materials, cs.area_lights, I1, S, occluded, wd, ws, N,
-               shadows, normalized, terms)
+    run_chunks(add_area_terms, n_chunks, threads, pmat, ptex, cs.materials, cs.area_lights, I1, D, S, occluded, wd, ws,
+               wf, N, shadows, normalized, terms)

@@ -6,12 +6,13 @@ import threading
 
 import numpy as np
 
-from ..shading.records import AREA_COLS, M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
+from ..sampling.pixel import pixel_sample_offsets
+from ..shading.models import RASTER_ROWS_CODES
+from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
 from .parallel import run_chunks
 from .rasterize import rasterize
 from .phong import shade_phong_rows
 from .resolve import AOV_CHANNELS
-from .samples import pixel_sample_offsets
 
 # The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
 RASTER_AOVS = AOV_CHANNELS + ("depth",)
@@ -44,7 +45,8 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     # samples where area lights or textures need the batched work of area.py / point_textures.
     textured = any(m.kd_texture is not None for m in cs.material_list)
     phong_points = textured or cs.n_area_lights > 0
-    needs_points = phong_points or bool(np.any(cs.tri_shading != SHADING_PHONG))
+    needs_points = (phong_points or bool(np.any(cs.tri_shading != SHADING_PHONG))
+                    or not bool(np.isin(cs.materials[:, M_MODEL], RASTER_ROWS_CODES).all()))
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
     if needs_points:
         from .points import shading_points

@@ -1,4 +1,4 @@
-"""Materials: the reflection models (docs/models/lambert.md, phong.md, blinn-phong.md) and their coefficients."""
+"""Materials: the reflection models (docs/models/lambert.md, phong.md, blinn-phong.md, oren-nayar.md) and their coefficients."""
 
 from __future__ import annotations
 
@@ -6,17 +6,19 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from ..errors import PhotometriaError
+from ..shading.models import MODEL_NAMES, oren_nayar
 from ._checks import boolean, choice, color, number
 
-MODELS = ("lambert", "phong", "blinn-phong")
+MODELS = MODEL_NAMES  # "lambert", "phong", "blinn-phong", "oren-nayar": the registry of shading.models
 
 
 @dataclass(frozen=True)
 class Material:
     """Reflection coefficients (dimensionless linear RGB) of one reflection model.
 
-    ``model``: "lambert" | "phong" (Phong 1975) | "blinn-phong" (Blinn 1977). ``ka`` ambient
-    (defaults to kd), ``kd`` diffuse, ``ks`` specular, ``p`` the Phong exponent (≥ 0).
+    ``model``: "lambert" | "phong" (Phong 1975) | "blinn-phong" (Blinn 1977) | "oren-nayar"
+    (Oren & Nayar 1994). ``ka`` ambient (defaults to kd), ``kd`` diffuse, ``ks`` specular, ``p``
+    the Phong exponent (≥ 0), ``roughness`` Oren-Nayar's facet slope deviation σ in degrees (0..90).
     ``emission`` (nits) makes the object an area light; ``two_sided`` emits from both faces.
     ``kd_texture`` (a :class:`photometria.shading.texture.Texture`, from a mesh file's
     ``map_Kd`` or ``baseColorTexture``) multiplies kd at each point by the texture colour at its
@@ -28,6 +30,7 @@ class Material:
     ka: Optional[tuple] = None
     ks: tuple = (0.2, 0.2, 0.2)
     p: float = 32.0
+    roughness: float = 20.0
     emission: Optional[tuple] = None
     two_sided: bool = False
     name: str = ""
@@ -42,6 +45,8 @@ class Material:
         s(self, "ka", self.kd if self.ka is None else color(self.ka, "ka"))
         s(self, "ks", color(self.ks, "ks"))
         s(self, "p", number(self.p, "p", lo=0))
+        s(self, "roughness", number(self.roughness, "roughness", lo=oren_nayar.ROUGHNESS_RANGE[0],
+                                    hi=oren_nayar.ROUGHNESS_RANGE[1]))
         s(self, "emission", None if self.emission is None else color(self.emission, "emission"))
         s(self, "two_sided", boolean(self.two_sided, "two_sided"))
         if self.kd_texture is not None:

@@ -13,24 +13,9 @@ import math
 
 from numba import njit
 
+from ..sampling.warps import concentric_disk
 from .records import (A_AREA, A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE, A_TRI_COUNT, A_TRI_START,
                       A_TWO_SIDED, AREA_DISK, AREA_MESH)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def concentric_disk(u1, u2):
-    """Shirley & Chiu (1997): the unit square onto the unit disk, preserving area and strata."""
-    a = 2.0 * u1 - 1.0
-    b = 2.0 * u2 - 1.0
-    if a == 0.0 and b == 0.0:
-        return 0.0, 0.0
-    if abs(a) > abs(b):
-        r = a
-        phi = (math.pi / 4.0) * (b / a)
-    else:
-        r = b
-        phi = math.pi / 2.0 - (math.pi / 4.0) * (a / b)
-    return r * math.cos(phi), r * math.sin(phi)
 
 
 @njit(cache=True)

@@ -18,7 +18,11 @@
   clipped polygon in the light's plane; a triangle is split in four until Gauss–Legendre orders 2
   and 4 agree within its share of an error budget of ``QUAD_TOL`` (0.1%) of the integral
   (documented accuracy: within 1%; the tests measure it).
-A disk's specular term uses a regular polygon of ``DISK_POLYGON`` sides with the disk's area.
+* Oren-Nayar: A·I₁ (exact) plus B times the same adaptive quadrature of the rest of its diffuse
+  factor, max(0, cos(φ_v − φ_u))·sin α·tan β·(n·u) (docs/models/oren-nayar.md).
+Which integral a model takes, and its integrand, come from ``models.dispatch`` (``area_*``).
+A disk's specular and Oren-Nayar terms use a regular polygon of ``DISK_POLYGON`` (Phong) or
+``DISK_POLYGON_QUAD`` sides with the disk's area.
 """
 
 from __future__ import annotations
@@ -30,10 +34,11 @@ import numpy as np
 from numba import njit
 
 from .area import triangle_normal
-from .models import blinn_phong_lobe, positive_power
+from .models.dispatch import (AREA_EXACT, AREA_NONE, AREA_QUADRATURE, area_diffuse, area_diffuse_method,
+                              area_feature_width, area_integrand, area_integrand_scale, area_lobe_about_mirror,
+                              area_specular_method)
 from .records import (A_CENTER, A_E1, A_E2, A_NORMAL, A_RADIUS, A_SHAPE, A_TWO_SIDED, A_VERT_COUNT,
-                      A_TRI_COUNT, A_TRI_START, A_VERT_START, AREA_DISK, AREA_MESH, MODEL_BLINN_PHONG,
-                      MODEL_PHONG)
+                      A_TRI_COUNT, A_TRI_START, A_VERT_START, AREA_DISK, AREA_MESH)
 
 DISK_POLYGON = 96      # sides of the polygon that stands in for a disk in Arvo's (Phong) specular term
 DISK_POLYGON_QUAD = 32  # ... and in the quadrature (Blinn-Phong) one, where each side costs evaluations
@@ -238,14 +243,11 @@ def arvo_moments(R, count, w0, w1, w2, v0, v1, v2, p, want_double, scratch):
 
 @njit(cache=True, nogil=True, inline="always")
 def _lobe_integrand(model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, weight_cos, u0, u1, u2):
-    """The specular integrand at unit direction u: lobe(u), times n·u when ``weight_cos``."""
+    """The model's integrand at unit direction u (``dispatch.area_integrand``), times n·u when ``weight_cos``."""
     cos_n = n0 * u0 + n1 * u1 + n2 * u2
     if cos_n <= 0.0:
         return 0.0
-    if model == MODEL_BLINN_PHONG:
-        f = blinn_phong_lobe(n0, n1, n2, u0, u1, u2, v0, v1, v2, p)
-    else:
-        f = positive_power(r0 * u0 + r1 * u1 + r2 * u2, p)
+    f = area_integrand(model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, u0, u1, u2)
     return f * cos_n if weight_cos else f
 
 
@@ -323,7 +325,7 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
     A = tri[0]
     B = tri[1]
     C = tri[2]
-    sigma = (2.0 if model == MODEL_BLINN_PHONG else 1.0) / math.sqrt(max(p, 1.0))
+    sigma = area_feature_width(model, p)
     # A first estimate of the whole integral sets an absolute error budget, shared out among the
     # pieces (a quarter per split), so that pieces which hardly contribute are not refined.
     estimate = 0.0
@@ -338,7 +340,7 @@ def quadrature_lobe(R, count, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, 
     # whose lobe is twice as wide), floors the budget at 1e-9 of a full highlight's: a light that
     # catches only the far tail of a highlight is still integrated to 0.1% of its own value down to
     # there, but an exponentially small tail (1e-100) is not refined for nothing.
-    lobe = 2.0 * math.pi / (p + 1.0) * (4.0 if model == MODEL_BLINN_PHONG else 1.0)
+    lobe = area_integrand_scale(model, p)
     budget = QUAD_TOL * max(abs(estimate), QUAD_FLOOR * lobe)
     total = 0.0
     for k in range(1, count - 1):
@@ -500,47 +502,65 @@ def make_scratch(p_max, max_vertices):
 
 
 @njit(cache=True)
-def polygon_integrals(R, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, normalized, buf2, buf3, sc):
-    """(I₁, S) of one planar emitting polygon R[:count] (vectors from x, light normal ln): see
-    ``area_light_integrals``."""
+def polygon_parts(R, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized, buf2, buf3, sc):
+    """(I₁, X, S) of one planar emitting polygon R[:count] (vectors from x, light normal ln): I₁ and S
+    as ``area_light_terms``, X the quadrature of the model's diffuse integrand beyond Lambert's
+    (0 where ``dispatch.area_diffuse_method`` needs none)."""
     m = clip_polygon(R, count, n0, n1, n2, buf2)
     if m < 3:
-        return 0.0, 0.0
-    diffuse = projected_solid_angle(buf2, m, n0, n1, n2)
-    if model != MODEL_PHONG and model != MODEL_BLINN_PHONG:
-        return diffuse, 0.0
+        return 0.0, 0.0, 0.0
+    projected = projected_solid_angle(buf2, m, n0, n1, n2)
     ndv = n0 * v0 + n1 * v1 + n2 * v2
     r0 = 2.0 * ndv * n0 - v0
     r1 = 2.0 * ndv * n1 - v1
     r2 = 2.0 * ndv * n2 - v2
-    if model == MODEL_PHONG:
+    extra = 0.0
+    if area_diffuse_method(model, c0, c1) == AREA_QUADRATURE:
+        extra = quadrature_lobe(buf2, m, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p, True,
+                                sc.stack, sc.depth, sc.tri)
+    method = area_specular_method(model, p)
+    if method == AREA_NONE:
+        return projected, extra, 0.0
+    if area_lobe_about_mirror(model):
         # max(0, v·r_l)^p = max(0, r_v·u)^p with r_v the mirror of v: clip where r_v·u < 0.
         m2 = clip_polygon(buf2, m, r0, r1, r2, buf3)
         if m2 < 3:
-            return diffuse, 0.0
-        if p == math.floor(p) and p <= 4096:
+            return projected, extra, 0.0
+        if method == AREA_EXACT:
             I, J = arvo_moments(buf3, m2, r0, r1, r2, n0, n1, n2, int(p), normalized, sc.moments)
-            return diffuse, (J if normalized else I)
-        return diffuse, quadrature_lobe(buf3, m2, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p,
-                                        normalized, sc.stack, sc.depth, sc.tri)
-    return diffuse, quadrature_lobe(buf2, m, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2, p,
-                                    normalized, sc.stack, sc.depth, sc.tri)
+            return projected, extra, (J if normalized else I)
+        return projected, extra, quadrature_lobe(buf3, m2, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2,
+                                                   r0, r1, r2, p, normalized, sc.stack, sc.depth, sc.tri)
+    return projected, extra, quadrature_lobe(buf2, m, ln0, ln1, ln2, model, n0, n1, n2, v0, v1, v2, r0, r1, r2,
+                                             p, normalized, sc.stack, sc.depth, sc.tri)
 
 
 @njit(cache=True)
-def area_light_integrals(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, v0, v1, v2, model, p, normalized,
-                         sc):
-    """(I₁, S) for one area light at x: the projected solid angle above the horizon and the specular
-    integral (classic: ∫ lobe dω; normalized: ∫ lobe·(n·u) dω), both unshadowed, in steradians.
+def polygon_terms(R, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized, buf2, buf3, sc):
+    """(I₁, D, S) of one planar emitting polygon: see ``area_light_terms``."""
+    d, x, s = polygon_parts(R, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized,
+                            buf2, buf3, sc)
+    return d, area_diffuse(model, d, x, c0, c1), s
+
+
+@njit(cache=True)
+def area_light_terms(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized,
+                     sc):
+    """(I₁, D, S) for one area light at x, unshadowed, in steradians: the projected solid angle above
+    the horizon, the diffuse integral ∫ (diffuse factor)·max(0, n·u) dω (I₁ itself for Lambert's
+    law; ``dispatch.area_diffuse``) and the specular integral (classic: ∫ lobe dω; normalized:
+    ∫ lobe·(n·u) dω). ``c0, c1`` are the material record's model constants.
 
     ``sc`` is a :func:`make_scratch` tuple (one per thread). An emitting mesh sums its triangles,
-    each one-sided by its own normal unless the light is two-sided.
+    each one-sided by its own normal unless the light is two-sided. A disk's I₁ is exact; its other
+    integrals are taken over its equal-area polygon.
     """
     buf = sc.buf
     buf2 = sc.buf2
     buf3 = sc.buf3
     if rec[A_SHAPE] == AREA_MESH:
         d_sum = 0.0
+        f_sum = 0.0
         s_sum = 0.0
         start = int(rec[A_TRI_START])
         for t in range(start, start + int(rec[A_TRI_COUNT])):
@@ -552,23 +572,35 @@ def area_light_integrals(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, 
                 buf[k, 0] = area_tris[t, k, 0] - x0
                 buf[k, 1] = area_tris[t, k, 1] - x1
                 buf[k, 2] = area_tris[t, k, 2] - x2
-            d, s = polygon_integrals(buf, 3, m0, m1, m2, n0, n1, n2, v0, v1, v2, model, p, normalized,
-                                     buf2, buf3, sc)
+            d, f, s = polygon_terms(buf, 3, m0, m1, m2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized,
+                                    buf2, buf3, sc)
             d_sum += d
+            f_sum += f
             s_sum += s
-        return d_sum, s_sum
+        return d_sum, f_sum, s_sum
     if not emits_toward(rec, x0, x1, x2):
-        return 0.0, 0.0
-    sides = DISK_POLYGON if model == MODEL_PHONG else DISK_POLYGON_QUAD
+        return 0.0, 0.0, 0.0
+    sides = DISK_POLYGON if area_lobe_about_mirror(model) else DISK_POLYGON_QUAD
     count = light_polygon(rec, area_vertices, x0, x1, x2, buf, sides)
     ln0 = rec[A_NORMAL]; ln1 = rec[A_NORMAL + 1]; ln2 = rec[A_NORMAL + 2]
     if rec[A_SHAPE] == AREA_DISK:
         m = clip_polygon(buf, count, n0, n1, n2, buf2)
         if m < 3:
-            return 0.0, 0.0
-        diffuse = disk_projected_solid_angle(rec, x0, x1, x2, n0, n1, n2)
-        d, s = polygon_integrals(buf, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, normalized,
-                                 buf2, buf3, sc)
-        return diffuse, s
-    return polygon_integrals(buf, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, normalized,
-                             buf2, buf3, sc)
+            return 0.0, 0.0, 0.0
+        exact = disk_projected_solid_angle(rec, x0, x1, x2, n0, n1, n2)
+        d, x, s = polygon_parts(buf, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized,
+                                buf2, buf3, sc)
+        return exact, area_diffuse(model, exact, x, c0, c1), s
+    return polygon_terms(buf, count, ln0, ln1, ln2, n0, n1, n2, v0, v1, v2, model, p, c0, c1, normalized,
+                         buf2, buf3, sc)
+
+
+@njit(cache=True)
+def area_light_integrals(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, v0, v1, v2, model, p, normalized,
+                         sc):
+    """(I₁, S) for one area light at x: the projected solid angle above the horizon and the specular
+    integral (classic: ∫ lobe dω; normalized: ∫ lobe·(n·u) dω), both unshadowed, in steradians
+    (``area_light_terms`` without the diffuse integral)."""
+    d, f, s = area_light_terms(rec, area_vertices, area_tris, x0, x1, x2, n0, n1, n2, v0, v1, v2, model, p, 1.0, 0.0,
+                               normalized, sc)
+    return d, s

@@ -12,8 +12,8 @@ import numpy as np
 from numba import njit
 
 from .lights import light_arrival_at
-from .models import INV_PI, normalized_weights, specular_lobe, specular_normalization
-from .records import M_KA, M_KA_TEXTURED, M_KD, M_KS, M_MODEL, M_P, MODEL_LAMBERT, REFLECTION_CLASSIC
+from .models.dispatch import reflection_weights, specular_normalization
+from .records import M_KA, M_KA_TEXTURED, M_KD, M_KS, M_MODEL, M_P, M_PARAM, REFLECTION_CLASSIC
 
 
 @njit(cache=True, nogil=True)
@@ -26,7 +26,8 @@ def shade_sample(materials, m, tex0, tex1, tex2, lights, vis, vis_base, reflecti
     where it has none): kd·tex is the diffuse coefficient, and ka·tex the ambient one where the
     record's M_KA_TEXTURED is set. ``lights`` the light records, ``vis[vis_base + i]`` the
     visibility of light i (1 lit, 0 shadowed), ``ca`` the ambient radiance.
-    Classic: c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe. Normalized: f(l_i, v)·E_i·max(0, n·l_i).
+    Classic: c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe. Normalized: f(l_i, v)·E_i·max(0, n·l_i)
+    (``models.dispatch.reflection_weights``; Oren-Nayar's f is the same in both).
     Records are read in place, never as row views (a view costs more than a light's formula).
     """
     ka_tex = materials[m, M_KA_TEXTURED] > 0.0
@@ -41,8 +42,10 @@ def shade_sample(materials, m, tex0, tex1, tex2, lights, vis, vis_base, reflecti
     ks2 = materials[m, M_KS + 2]
     model = int(materials[m, M_MODEL])
     p = materials[m, M_P]
-    has_specular = model != MODEL_LAMBERT
-    spec_norm = specular_normalization(model, p) if reflection != REFLECTION_CLASSIC else 0.0
+    c0 = materials[m, M_PARAM]
+    c1 = materials[m, M_PARAM + 1]
+    classic = reflection == REFLECTION_CLASSIC
+    spec_norm = 0.0 if classic else specular_normalization(model, p)
     d0 = d1 = d2 = 0.0
     s0 = s1 = s2 = 0.0
     i0 = i1 = i2 = 0.0
@@ -60,16 +63,8 @@ def shade_sample(materials, m, tex0, tex1, tex2, lights, vis, vis_base, reflecti
         i0 += e0 * cos_l
         i1 += e1 * cos_l
         i2 += e2 * cos_l
-        if reflection == REFLECTION_CLASSIC:
-            # c_i = E_i/π times kd·max(0, n·l_i) + ks·lobe (the lecture's form: no cos on the lobe).
-            lobe = specular_lobe(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p) if has_specular else 0.0
-            d = cos_l * INV_PI
-            sp = lobe * INV_PI
-        else:
-            # f(l_i, v)·E_i·max(0, n·l_i) with f = kd·a + ks·b.
-            a, b = normalized_weights(model, n0, n1, n2, lx, ly, lz, v0, v1, v2, p, spec_norm)
-            d = a * cos_l
-            sp = b * cos_l
+        # The light adds E_i·(kd·d + ks·sp): classic or normalized, as the model writes it.
+        d, sp = reflection_weights(model, classic, cos_l, n0, n1, n2, lx, ly, lz, v0, v1, v2, p, spec_norm, c0, c1)
         d0 += kd0 * e0 * d
         d1 += kd1 * e1 * d
         d2 += kd2 * e2 * d

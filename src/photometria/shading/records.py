@@ -34,7 +34,10 @@ FALLOFF_POLYNOMIAL = 2
 MODEL_LAMBERT = 0
 MODEL_PHONG = 1
 MODEL_BLINN_PHONG = 2
-MODEL_CODES = {"lambert": MODEL_LAMBERT, "phong": MODEL_PHONG, "blinn-phong": MODEL_BLINN_PHONG}
+MODEL_OREN_NAYAR = 3
+# The codes of the models of ``shading.models`` (each model's module names its own).
+MODEL_CODES = {"lambert": MODEL_LAMBERT, "phong": MODEL_PHONG, "blinn-phong": MODEL_BLINN_PHONG,
+               "oren-nayar": MODEL_OREN_NAYAR}
 
 M_MODEL = 0
 M_KA = 1           # 1..3
@@ -45,7 +48,8 @@ M_EMISSION = 11    # 11..13 (nits)
 M_TWO_SIDED = 14
 M_KD_TEXTURE = 15  # index into tex_info of the texture that multiplies kd, −1 for none (shading/texture.py)
 M_KA_TEXTURED = 16 # 1: ka equals kd and follows its texture too; 0: ka is a plain colour
-MATERIAL_COLS = 17
+M_PARAM = 17       # 17..18 the model's own constants, from its ``pack`` (Oren-Nayar: A, B)
+MATERIAL_COLS = 19
 
 # Shading modes, per triangle.
 SHADING_FLAT = 0

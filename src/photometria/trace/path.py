@@ -53,12 +53,13 @@ from numba import njit
 
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.lights import light_arrival
-from ..shading.models import brdf_normalized_terms, specular_normalization
-from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
+from ..shading.models import brdf_normalized_terms, lambertian, specular_normalization
+from ..shading.records import (A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, M_PARAM,
+                               MATERIAL_COLS)
 from ..shading.texture import sample_texture
 from .embree import closest_hit, occluded, ray_buffer
-from .rng import (D_DIR, D_ENV, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, pixel_key, sample_key, stratified2,
-                  uniform, uniform2)
+from ..sampling.rng import (D_DIR, D_ENV, D_LIGHT, D_PICK_LOBE, D_PIXEL, D_ROULETTE, pixel_key, sample_key,
+                            stratified2, uniform, uniform2)
 from .sampling import (INV_PI, cosine_hemisphere, lobe_probability, mixture_pdf, power_heuristic,
                        sample_mixture, to_world)
 
@@ -297,6 +298,8 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
             ks1 = materials[mt, M_KS + 1]
             ks2 = materials[mt, M_KS + 2]
             pe = materials[mt, M_P]
+            mc0 = materials[mt, M_PARAM]       # the model's constants (Oren-Nayar: A, B)
+            mc1 = materials[mt, M_PARAM + 1]
             if k == 1:
                 aov_depth[p] = th
                 aov_normal[p, 0] = n0
@@ -310,7 +313,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
             ps = lobe_probability(model, kd0, kd1, kd2, ks0, ks1, ks2)
             if ps < 0.0:
                 break  # black (an area light's own surface): reflects nothing
-            lambert = model == MODEL_LAMBERT or ps == 0.0
+            lambert = ps == 0.0 and lambertian(model, mc0, mc1)  # f = kd/π: the shortcuts below are exact
             sn = specular_normalization(model, pe)
             u_pick, u_lobe = uniform2(key, k, D_PICK_LOBE)
             u_rr = uniform(key, k, D_ROULETTE)
@@ -320,7 +323,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                 cos_l = n0 * lx + n1 * ly + n2 * lz
                 if cos_l <= 0.0 or max(e0, max(e1, e2)) <= 0.0:
                     continue
-                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn, mc0, mc1,
                                                    n0, n1, n2, lx, ly, lz, w0, w1, w2)
                 c0 = b0 * f0 * e0 * cos_l
                 c1 = b1 * f1 * e1 * cos_l
@@ -360,7 +363,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                             f2 = kd2 * INV_PI
                         else:
                             pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
-                            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                            f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn, mc0, mc1,
                                                                n0, n1, n2, lx, ly, lz, w0, w1, w2)
                         wgt = power_heuristic(pdf_l, pdf_b) if strategy == 0 else 1.0
                         sc = wgt * cos_l / pdf_l
@@ -399,7 +402,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                         c2 = b2 * kd2 * wgt * ambient[2]
                     else:
                         pdf_b = mixture_pdf(model, ps, pe, n0, n1, n2, w0, w1, w2, lx, ly, lz)
-                        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                        f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn, mc0, mc1,
                                                            n0, n1, n2, lx, ly, lz, w0, w1, w2)
                         wgt = power_heuristic(pdf_e, pdf_b) if strategy == 0 else 1.0
                         sc = wgt * hz / pdf_e
@@ -434,7 +437,7 @@ def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, t
                 cos_l = n0 * lx + n1 * ly + n2 * lz
                 if cos_l <= 0.0:
                     break
-                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn,
+                f0, f1, f2 = brdf_normalized_terms(model, kd0, kd1, kd2, ks0, ks1, ks2, pe, sn, mc0, mc1,
                                                    n0, n1, n2, lx, ly, lz, w0, w1, w2)
                 sc = cos_l / pdf
                 b0 *= f0 * sc
@@ -569,7 +572,7 @@ class PathAccumulator:
         self._cam = (cam, *(np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up)))
         if cs.n_triangles:
             geometry = (cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material, cs.tri_light,
-                        cs.materials if cs.materials.shape[0] else np.zeros((1, 15)))
+                        cs.materials if cs.materials.shape[0] else np.zeros((1, MATERIAL_COLS)))
         else:
             geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
                         np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
