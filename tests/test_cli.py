@@ -21,12 +21,12 @@ import pytest
 import photometria
 from photometria import cli, progress
 from photometria.io.images import read_exr, read_pfm, read_png
+from error_shape import ERROR_LINE
 
 SIZE = ["--width", "32", "--height", "24"]
 
 # photometria: error: FILE[:LINE]: what is wrong (what was expected) -- FILE[:LINE] only where
 # the problem is in a file; a bad flag has no file.
-ERROR_LINE = re.compile(r"^photometria: error: (?:(?P<file>[^:]+)(?::(?P<line>\d+))?: )?\S.* \(.+\)$")
 
 SCENE = """\
 [camera]

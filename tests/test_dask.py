@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import threading
 
 import distributed
@@ -16,9 +15,9 @@ import pytest
 import photometria as pm
 from photometria import cli
 from photometria.io.images import read_exr, read_exr_attributes, read_pfm
+from error_shape import ERROR_LINE
 
 
-ERROR_LINE = re.compile(r"^photometria: error: (?:[^:]+: )?\S.* \(.+\)$")
 
 SCENE = """
 [camera]

@@ -27,9 +27,9 @@ from photometria.io.gltf_scene import load_gltf_scene
 from photometria.io.meshes import load_mesh
 
 from assets import asset
+from error_shape import ERROR_LINE
 
 VALIDATOR = "gltf/lights_punctual/validator"
-ERROR_LINE = re.compile(r"^photometria: error: \S.* \(.+\)$")
 S = math.sqrt(0.5)
 DOWN = [-S, 0.0, 0.0, S]  # rotation −90° about X: the node's −Z turns to −Y (looking/pointing down)
 

@@ -22,9 +22,9 @@ from photometria.io.images import read_exr, read_exr_attributes
 from photometria.passes import scene_hash
 from photometria.trace.path import PathAccumulator, render_path
 from photometria.trace.rays import RayScene
+from error_shape import ERROR_LINE
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-ERROR_LINE = re.compile(r"^photometria: error: (?:[^:]+: )?\S.* \(.+\)$")
 
 
 @pytest.fixture(scope="module")

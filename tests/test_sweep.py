@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import sys
 from pathlib import Path
 
@@ -17,9 +16,9 @@ from photometria import cli
 from photometria.errors import PhotometriaError
 from photometria.io.images import read_pfm
 from photometria.sweeps import file_sha256, parse_vary, sweep_values
+from error_shape import ERROR_LINE
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-ERROR_LINE = re.compile(r"^photometria: error: (?:[^:]+: )?\S.* \(.+\)$")
 
 SCENE = """
 [camera]
