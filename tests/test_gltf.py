@@ -22,7 +22,8 @@ import photometria as pm
 from photometria import PhotometriaError, PhotometriaWarning, cli
 from photometria.geometry.build import build_object
 from photometria.io.bare_mesh import auto_camera, mesh_scene
-from photometria.io.gltf import gltf_lights, image_size, read_gltf
+from photometria.io.gltf import read_gltf
+from photometria.io.gltf_scene import gltf_lights, image_size
 from photometria.io.gltf_scene import load_gltf_scene
 from photometria.io.meshes import load_mesh
 

@@ -85,7 +85,7 @@ OBJ_VARIANTS = [
 
 @pytest.mark.parametrize("text", OBJ_VARIANTS)
 def test_obj_fast_parser_agrees_with_the_line_by_line_one(text):
-    from photometria.io.meshes import _parse_obj_fast, _parse_obj_slow
+    from photometria.io.obj import _parse_obj_fast, _parse_obj_slow
 
     fast = _parse_obj_fast(text)
     slow = _parse_obj_slow(Path("x.obj"), text)

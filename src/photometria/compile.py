@@ -242,8 +242,8 @@ def pack_camera(scene: Scene) -> PackedCamera:
 class BuildCache:
     """What compiling a scene again can reuse, owned by a render session (docs/sessions.md).
 
-    Objects and Materials are immutable, so built triangles are kept by object identity (and a
-    mesh file's modification time and size), and the joined geometry arrays by the identity of
+    Objects and Materials are immutable, so built triangles are kept by object identity (and the
+    identity of the mesh file as read, which is read again where it changed on disk), and the joined geometry arrays by the identity of
     the parts they join. A change of material, light, ambient or camera therefore repacks a few
     small records and reuses every geometry array, as a GPU renderer keeps its vertex buffers.
     """
@@ -254,14 +254,12 @@ class BuildCache:
 
 
 def _built(obj, scene, normals_override, cache: BuildCache, store: bool = True):
-    path = scene.resolve(obj.mesh) if obj.mesh is not None else None
-    try:
-        stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path is not None else None
-    except OSError:
-        stamp = None  # build_object reports the missing file
+    # The mesh file as the scene read it (read again only where it changed on disk since).
+    mesh_file = scene.mesh_file(obj) if obj.mesh is not None else None
     chosen = scene.material_of(obj)
     # The material only decides whether texture coordinates are kept; it is attached afresh below.
-    key = (id(obj), normals_override, str(path), stamp, None if chosen is None else chosen.kd_texture is not None)
+    file_key = None if mesh_file is None else (str(mesh_file.path), mesh_file.stamp)
+    key = (id(obj), normals_override, file_key, None if chosen is None else chosen.kd_texture is not None)
     hit = cache.built.get(key)
     if hit is not None and hit[0] is obj:
         meshes = hit[1]

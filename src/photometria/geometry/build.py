@@ -16,7 +16,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import PhotometriaError, one_of, warn
-from ..io.meshes import clean_mesh, load_mesh, warn_dropped
+from ..io.mesh_data import clean_mesh, warn_dropped
 from ..scene.material import Material
 from ..scene.objects import NORMALS, Object
 from . import primitives
@@ -57,7 +57,7 @@ def _object_parts(obj: Object, scene):
     if obj.shape is not None:
         return _shape_mesh(obj)
     if obj.mesh is not None:
-        return [(p.vertices, p.faces, p.normals, p.material, p.name, p.uvs) for p in load_mesh(scene.resolve(obj.mesh))]
+        return [(p.vertices, p.faces, p.normals, p.material, p.name, p.uvs) for p in scene.mesh_file(obj).parts]
     source = f"object {obj.name!r}" if obj.name else None
     if obj.uvs is None:
         V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals)

@@ -9,32 +9,38 @@ left, a dimmer fill from the right and a rim light from behind, plus a little am
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
-from ..errors import PhotometriaWarning
 from ..scene import AmbientLight, Camera, DirectionalLight, Material, Object, RenderSettings, Scene
-from .meshes import load_mesh
 
 FILL_FRACTION = 0.8
 VIEW_DIRECTION = np.array([0.45, 0.35, 1.0])  # from the centre toward the camera
 
 
-def bounding_sphere(path):
-    """Centre, radius, low and high corner of the mesh's (valid) vertices.
-
-    The mesh is read again when the scene is built; its warnings (dropped triangles, a missing
-    MTL) are given then, so they are silenced here rather than printed twice.
-    """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", PhotometriaWarning)
-        parts = load_mesh(path)
+def bounding_sphere(parts):
+    """Centre, radius, low and high corner of the vertices of mesh parts already loaded."""
     pts = np.concatenate([part.vertices for part in parts])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     center = 0.5 * (lo + hi)
     radius = float(np.linalg.norm(pts - center, axis=1).max())
     return center, max(radius, 1e-9), lo, hi
+
+
+# Directional lights, so that the rig does not depend on the mesh's size.
+RIG_LIGHTS = (
+    DirectionalLight(direction=(0.6, -0.8, -0.5), intensity=2.2),   # key, upper left front
+    DirectionalLight(direction=(-0.8, -0.3, -0.5), intensity=0.7),  # fill, right
+    DirectionalLight(direction=(0.0, -0.5, 1.0), intensity=1.2),    # rim, from behind
+)
+RIG_AMBIENT = AmbientLight(intensity=0.05)
+
+
+def ground_plane(center, radius, lo) -> Object:
+    """A grey floor under the mesh (``--ground``), 12 bounding radii wide."""
+    return Object(shape="plane", params={"size": 12.0 * radius},
+                  translate=(float(center[0]), float(lo[1]), float(center[2])),
+                  material=Material(kd=0.5, name="ground"))
 
 
 def auto_camera(center, radius, width, height, fov=45.0) -> Camera:
@@ -47,18 +53,13 @@ def auto_camera(center, radius, width, height, fov=45.0) -> Camera:
 
 
 def mesh_scene(path, ground=False, width=None, height=None) -> Scene:
+    """A bare mesh file with the automatic camera and the rig; the file is read once, here (the
+    Scene finds its Object's mesh loaded)."""
     settings = RenderSettings(**{k: v for k, v in (("width", width), ("height", height)) if v is not None})
-    center, radius, lo, hi = bounding_sphere(path)
-    lights = (
-        DirectionalLight(direction=(0.6, -0.8, -0.5), intensity=2.2),   # key, upper left front
-        DirectionalLight(direction=(-0.8, -0.3, -0.5), intensity=0.7),  # fill, right
-        DirectionalLight(direction=(0.0, -0.5, 1.0), intensity=1.2),    # rim, from behind
-    )
-    objects = [Object(mesh=str(path), normals="auto")]
+    mesh = Object(mesh=str(path), normals="auto")
+    center, radius, lo, hi = bounding_sphere(mesh.mesh_file(path).parts)
+    objects = [mesh]
     if ground:
-        objects.append(Object(shape="plane", params={"size": 12.0 * radius},
-                              translate=(float(center[0]), float(lo[1]), float(center[2])),
-                              material=Material(kd=0.5, name="ground")))
-    return Scene(camera=auto_camera(center, radius, settings.width, settings.height), lights=lights,
-                 ambient=AmbientLight(intensity=0.05), objects=tuple(objects), render=settings,
-                 source=str(path))
+        objects.append(ground_plane(center, radius, lo))
+    return Scene(camera=auto_camera(center, radius, settings.width, settings.height), lights=RIG_LIGHTS,
+                 ambient=RIG_AMBIENT, objects=tuple(objects), render=settings, source=str(path))

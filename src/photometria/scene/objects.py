@@ -130,3 +130,22 @@ class Object:
         s(self, "normal_weighting", choice(self.normal_weighting, "normal_weighting", WEIGHTINGS))
         if self.shading is not None:
             s(self, "shading", choice(self.shading, "shading", SHADINGS))
+
+    def mesh_file(self, path):
+        """The mesh file ``path`` (``mesh`` resolved by the scene) as read, read once per path: an
+        Object is immutable, so what it loads is kept with it (and read again only where the file
+        changed on disk). Raises PhotometriaError for a bad file (docs/errors.md)."""
+        from ..io.meshes import MeshFile
+        files = self.__dict__.setdefault("_mesh_files", {})
+        key = str(path)
+        loaded = files.get(key)
+        loaded = MeshFile(path) if loaded is None else loaded.current()
+        files[key] = loaded
+        return loaded
+
+    def __getstate__(self):
+        # A pickled scene (a Dask task) carries the file name; the worker reads the file itself.
+        return {k: v for k, v in self.__dict__.items() if k != "_mesh_files"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)

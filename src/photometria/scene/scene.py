@@ -62,12 +62,23 @@ class Scene:
                 raise PhotometriaError(f"unknown material {obj.material!r}" + (f", {hint}" if hint else ""),
                                        "a name defined under [materials]" if self.materials else "a [materials.NAME] table",
                                        key=f"objects[{i}].material")
+        # Mesh files are read (and checked) with the scene, not when it is rendered.
+        for i, obj in enumerate(self.objects):
+            if obj.mesh is not None:
+                try:
+                    obj.mesh_file(self.resolve(obj.mesh))
+                except PhotometriaError as e:
+                    raise e.located(file=self.source, key_prefix=f"objects[{i + 1}]")
 
     def material_of(self, obj: Object) -> Optional[Material]:
         """The material an object asked for (None: its mesh file's own, else the default)."""
         if isinstance(obj.material, str):
             return self.materials[obj.material]
         return obj.material
+
+    def mesh_file(self, obj: Object):
+        """The mesh file of ``obj`` (an object with ``mesh``) as read: its parts, checked."""
+        return obj.mesh_file(self.resolve(obj.mesh))
 
     def resolve(self, path) -> Path:
         p = Path(path)
