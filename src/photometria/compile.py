@@ -59,6 +59,8 @@ class CompiledScene:
     uvs: np.ndarray = None           # (V, 2) float64 texture coordinates (zeros where a mesh has none)
     textures: np.ndarray = None      # (N, 3) float32 linear texels of every texture (shading/texture.py)
     tex_info: np.ndarray = None      # (T, TEX_COLS) int64; materials[:, M_KD_TEXTURE] indexes it
+    n_light_triangles: int = 0       # of n_triangles, those of [[lights]] area lights (not the objects')
+    scene_materials: list = field(default_factory=list)  # material_list less the area lights' black surface
 
     @property
     def n_area_lights(self) -> int:
@@ -417,6 +419,10 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None, trans
     pts = np.concatenate(pts)
     extent = float(max(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)), 1e-6))
 
+    n_light_triangles = sum(int(mesh.faces.shape[0]) for mesh, _, _ in parts if isinstance(mesh, _AreaMesh))
+    light_slots = {slot_index[slot] for mesh, _, slot in parts if isinstance(mesh, _AreaMesh)}
+    scene_materials = [m for k, m in enumerate(materials) if k not in light_slots]
     return CompiledScene(materials=np.ascontiguousarray(mat_rows), lights=np.ascontiguousarray(light_rows),
+                         n_light_triangles=n_light_triangles, scene_materials=scene_materials,
                          ambient=ambient, camera=camera, settings=settings, material_list=materials,
                          extent=extent, textures=textures, tex_info=tex_info, **geometry, **area_arrays)

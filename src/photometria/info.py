@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import compile as compile_module
 from .compile import compile_scene
 from .scene import AreaLight, DirectionalLight, Material, PointLight, SpotLight
 
@@ -54,11 +53,8 @@ def summarize(scene, name=None) -> str:
     lines = [f"scene: {name or scene.source or '(built in Python)'}",
              f"render: {st.width}×{st.height}, {st.renderer}, {st.shading} shading, {st.reflection} reflection"]
     cs = compile_scene(scene, st)
-    # The black surface the compile step gives [[lights]] area lights is not the user's material,
-    # nor are its triangles the objects'.
-    internal = getattr(compile_module, "BLACK", None)
-    light_rows = [k for k, m in enumerate(cs.material_list) if internal is not None and m == internal]
-    light_tris = int(np.isin(cs.tri_material, light_rows).sum()) if light_rows else 0
+    # [[lights]] area lights' own triangles and black surface are not the objects' nor the user's.
+    light_tris = cs.n_light_triangles
     extra = f" (+{light_tris} of area lights)" if light_tris else ""
     lines.append(f"objects: {len(scene.objects)}, triangles: {cs.n_triangles - light_tris}{extra}, "
                  f"vertices: {cs.positions.shape[0]}")
@@ -70,10 +66,10 @@ def summarize(scene, name=None) -> str:
     lines.append(f"lights: {len(scene.lights)}")
     for k, light in enumerate(scene.lights, 1):
         lines.append(f"  {k}. {describe_light(light)}")
-    emitters = sum(1 for m in cs.material_list if m.is_emitter)
+    emitters = sum(1 for m in cs.scene_materials if m.is_emitter)
     if emitters:
         lines.append(f"emitting materials (area lights): {emitters}")
-    materials = [m for m in _distinct_materials(cs.material_list) if internal is None or m != internal]
+    materials = _distinct_materials(cs.scene_materials)
     lines.append(f"materials: {len(materials)}")
     for m in materials:
         spec = f", ks {_fmt(m.ks)}, p {m.p:g}" if m.model != "lambert" else ""
