@@ -87,3 +87,11 @@ def test_leaves_import_nothing_of_the_renderer():
                  "photometria.io.mesh_data"):
         deps = _imports(mods, leaf, mods[leaf], lazy=True)
         assert deps <= {"photometria.errors", "photometria.scene.material"}, (leaf, deps)
+
+
+def test_no_circle_anywhere_even_through_lazy_imports():
+    """A function-level import may defer a circle to run time; none is left to defer (the
+    command and its subcommands share flags through ``flags``, sweeps and Dask share
+    ``scene_source``, the figures' registry is a module of its own)."""
+    mods = _modules()
+    assert not _cycles({m: _imports(mods, m, f, lazy=True) for m, f in mods.items()})

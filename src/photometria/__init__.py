@@ -7,7 +7,7 @@ rendering equation (1986).
     >>> image.save("out.png")
 """
 
-__version__ = "0.1.0"
+from .version import __version__
 
 from .errors import PhotometriaError, PhotometriaWarning
 from .scene import (AmbientLight, AreaLight, Camera, DirectionalLight, Material, Object, PointLight,

@@ -14,8 +14,9 @@ import time
 import warnings
 from pathlib import Path
 
-from . import __version__
+from .version import __version__
 from .errors import PhotometriaError, PhotometriaWarning, did_you_mean, error_line, warning_line
+from .flags import _OVERRIDE_KEYS, _aov_help, _check_flags, _flag_error, _float, _int, _overrides  # noqa: F401
 from .io.load import load_any
 
 
@@ -131,67 +132,6 @@ def build_parser() -> argparse.ArgumentParser:
     from .sweeps import add_parser as add_sweep_parser
     add_sweep_parser(sub)
     return p
-
-
-def _aov_help() -> str:
-    from .aovs import aovs_of
-    return ("also write OUT-stem.NAME.ext: " + " ".join(aovs_of("raster")) + " (raster); "
-            + " ".join(aovs_of("path")) + " (path)")
-
-
-def _int(example):
-    """An integer flag's converter; ``example`` ("--spp 64") shows a good value in its error."""
-    def conv(text):
-        try:
-            return int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer (expected: an integer, e.g. {example})")
-    return conv
-
-
-def _float(example):
-    def conv(text):
-        try:
-            return float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number (expected: a number, e.g. {example})")
-    return conv
-
-
-_OVERRIDE_KEYS = ("renderer", "shading", "model", "normals", "reflection", "width", "height", "spp",
-                  "max_depth", "seed", "sample_offset", "samples", "exposure", "tonemap", "threads")
-
-
-def _overrides(args) -> dict:
-    out = {k: getattr(args, k) for k in _OVERRIDE_KEYS if getattr(args, k) is not None}
-    if args.no_shadows:
-        out["shadows"] = False
-    return out
-
-
-def _flag_error(e: PhotometriaError, key: str, value) -> PhotometriaError:
-    """A settings error about ``key`` reworded to name its flag: "--width: 0 is out of range"."""
-    flag = "--no-shadows" if key == "shadows" else "--" + key.replace("_", "-")
-    expected = e.expected
-    if expected and expected.startswith(f"{key} = "):  # 'renderer = "raster"' -> '--renderer raster'
-        expected = f"{flag} " + expected[len(key) + 3:].replace('"', "")
-    message = e.message
-    for prefix in (f"{key} = {value!r} ", f'{key} = "{value}" ', f"{key} = {value} "):
-        if message.startswith(prefix):
-            message = f"{value} " + message[len(prefix):]
-            break
-    return PhotometriaError(message, expected, key=flag)
-
-
-def _check_flags(overrides: dict) -> None:
-    """Check the flags on their own, before any file, so that a bad value names its flag."""
-    from .scene import RenderSettings
-    base = RenderSettings()
-    for key, value in overrides.items():
-        try:
-            base.with_overrides(**{key: value})
-        except PhotometriaError as e:
-            raise _flag_error(e, key, value) from None
 
 
 def _output_path(args) -> Path:

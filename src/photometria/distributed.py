@@ -115,8 +115,7 @@ def _source_future(client, source, run):
     return client.submit(_keep, source, key=f"photometria-scene-{run}", pure=False)
 
 
-def _frame_task(source, frame, overrides, folder, fmt, aovs, plan):
-    from .sweeps import render_frame
+def _frame_task(render_frame, source, frame, overrides, folder, fmt, aovs, plan):
     return render_frame(source, frame, overrides, folder, fmt, aovs, threads=_here_threads(plan))
 
 
@@ -128,8 +127,10 @@ def _wait_for_workers(client, key):
                                key=key) from None
 
 
-def run_frames(client, source, frames, overrides, folder: Path, fmt, aovs, finished) -> None:
-    """Render ``frames`` on the cluster; ``finished(entry)`` is called (here) as each is written.
+def run_frames(client, source, frames, overrides, folder: Path, fmt, aovs, finished, render_frame) -> None:
+    """Render ``frames`` on the cluster with ``render_frame`` (:func:`photometria.sweeps.render_frame`,
+    given by the caller so that this module does not import the sweeps); ``finished(entry)`` is
+    called (here) as each is written.
 
     The scene source goes to each worker once (:func:`_source_future`); each task carries one
     frame's values. A task
@@ -143,7 +144,7 @@ def run_frames(client, source, frames, overrides, folder: Path, fmt, aovs, finis
     plan = frame_threads(client)
     run = uuid.uuid4().hex[:8]
     src = _source_future(client, source, run)
-    futures = [client.submit(_frame_task, src, f, dict(overrides), str(folder), fmt, tuple(aovs), plan,
+    futures = [client.submit(_frame_task, render_frame, src, f, dict(overrides), str(folder), fmt, tuple(aovs), plan,
                              key=f"photometria-frame-{f.index}-{run}", pure=False) for f in frames]
     try:
         for fut in distributed.as_completed(futures):
@@ -175,7 +176,7 @@ def split_samples(spp: int, sample_offset: int, passes: int) -> list:
 def _pass_task(source, settings, offset, spp, aovs, plan):
     import dataclasses
 
-    from .sweeps import _lock, _session
+    from .scene_source import _lock, _session
     threads = _here_threads(plan) if settings.threads is None else settings.threads
     with _lock:
         base, session = _session(source)
@@ -246,7 +247,7 @@ def render_split(target, source, settings, aovs=(), progress=None, passes=None):
 def render_split_cli(args, scene, values, aovs, progress):
     """``photometria render --dask ADDRESS``: ``scene`` as the command loaded it (file, ``--set``
     values, flags); the workers load the same file with the same values."""
-    from .sweeps import SceneSource, scene_identity
+    from .scene_source import SceneSource, scene_identity
     if args.checkpoint is not None:
         raise PhotometriaError("--checkpoint does not apply to a render split on Dask",
                                "either --checkpoint or --dask", key="--checkpoint")

@@ -59,7 +59,7 @@ def _prepare(folder: Path) -> None:
 
 
 def write_all(folder, names=None, progress=None) -> dict:
-    from . import FIGURES, check_names
+    from .registry import FIGURES, check_names
     require_matplotlib()   # before any render: a missing extra is found in a second, not a minute
     names = list(FIGURES) if not names else list(dict.fromkeys(check_names(names)))
     folder = Path(folder)
@@ -79,8 +79,8 @@ def write_all(folder, names=None, progress=None) -> dict:
 
 def gallery_html(folder: Path) -> str:
     """Every figure present in ``folder`` (in gallery order), with its caption and its numbers."""
-    from . import FIGURES
-    from .. import __version__
+    from .registry import FIGURES
+    from ..version import __version__
     parts = []
     for name, spec in FIGURES.items():
         png, table = folder / f"{name}.png", folder / f"{name}.csv"

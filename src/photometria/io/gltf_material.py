@@ -17,11 +17,11 @@ def material_of(d: GltfDocument, index: Optional[int]) -> Optional[Material]:
     if index is None:
         return None
     if index not in d._materials:
-        d._materials[index] = pbrmaterial_of(d, index)
+        d._materials[index] = pbr_material(d, index)
     return d._materials[index]
 
 
-def pbrmaterial_of(d: GltfDocument, index: int) -> Material:
+def pbr_material(d: GltfDocument, index: int) -> Material:
     """glTF material ``index`` of ``d`` as a photometria Material (mapping in the module docstring)."""
     ptr = f"/materials/{index}"
     m = d.item("materials", index)
