@@ -46,6 +46,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import namedtuple
 from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
@@ -54,6 +55,8 @@ from numba import njit
 from ..shading.area import emitted_cosine_at, sample_area_light
 from ..shading.lights import light_arrival
 from ..shading.models import brdf_normalized_terms, specular_normalization
+from ..shading import records as R
+from ..shading.bundles import Geometry, LightArrays, Surfaces
 from ..shading.records import A_AREA, A_POWER, A_RADIANCE, M_KD, M_KD_TEXTURE, M_KS, M_MODEL, M_P, MODEL_LAMBERT
 from ..shading.texture import sample_texture
 from .embree import closest_hit, occluded, ray_buffer
@@ -74,6 +77,17 @@ STRATEGY_MIS = 0       # light sampling and BRDF sampling, power heuristic
 STRATEGY_LIGHT = 1     # light sampling only (BRDF-sampled rays that hit an emitter add nothing)
 STRATEGY_BRDF = 2      # BRDF sampling only (no area-light shadow rays)
 STRATEGIES = {"mis": STRATEGY_MIS, "light": STRATEGY_LIGHT, "brdf": STRATEGY_BRDF}
+
+# The path kernel's own argument bundles (named tuples: numba passes them as structs, no copy).
+PathCamera = namedtuple("PathCamera", "eye forward right up tan_half_fov orthographic half_height width height")
+PathCamera.__doc__ = """The camera as the path kernel reads it: eye and unit basis (m), tan(fov/2), orthographic
+half height (m), image width and height (pixels); docs/conventions.md."""
+PathJob = namedtuple("PathJob", "p0 m npix pix0 s0 seed max_depth strategy rr_start eps")
+PathJob.__doc__ = """Which paths a kernel call traces (paths p0 … p0 + m − 1 of a batch of npix pixels from
+pixel pix0, samples from s0), with the seed, max_depth, area-light strategy, the first vertex of
+Russian roulette and the ray offset eps (m)."""
+PathOutput = namedtuple("PathOutput", "radiance depth normal albedo")
+PathOutput.__doc__ = """Per-path results: radiance (n, 3) nits and the first hit's depth (m), normal and albedo."""
 
 
 # ----------------------------------------------------------------------------------------------
@@ -132,18 +146,27 @@ def _ray_triangle(o0, o1, o2, d0, d1, d2, P, F, t):
 
 
 @njit(cache=True, nogil=True)
-def trace_paths(scene, p0, m, npix, pix0, s0, W, H, seed, eye, fwd, right, up, tan_half, ortho, half_h,
-                max_depth, strategy, rr_start,
-                P, N, F, NG, tri_material, tri_light, materials, lights, area, area_tris, area_tri_cdf,
-                light_cdf, light_sel, ambient, background, eps, uvs, textures, tex_info,
-                radiance, aov_depth, aov_normal, aov_albedo):
-    """Trace the paths p0 … p0 + m − 1 of a batch to their ends; returns the rays traced.
+def trace_paths(scene, job, cam, geo, surf, lit, out):
+    """Trace the paths job.p0 … job.p0 + job.m − 1 of a batch to their ends; returns the rays traced.
 
     Path p is pixel pix0 + p mod npix, sample s0 + p div npix (its random numbers: ``rng``'s
     key of (seed, pixel, sample)). Writes the path's radiance (nits) and first-hit AOVs at index
-    p of ``radiance``, ``aov_*``. ``scene`` is the Embree scene handle (0: nothing to hit).
+    p of ``out``'s arrays. ``scene`` is the Embree scene handle (0: nothing to hit); ``job``
+    (:class:`PathJob`), ``cam`` (:class:`PathCamera`), ``geo`` (:class:`~photometria.shading.bundles.Geometry`),
+    ``surf`` (:class:`~photometria.shading.bundles.Surfaces`), ``lit``
+    (:class:`~photometria.shading.bundles.LightArrays`), ``out`` (:class:`PathOutput`) bundle its arrays.
     Rays go to Embree in float32; hits are recomputed and shaded in float64.
     """
+    p0, m, npix, pix0, s0, seed = job.p0, job.m, job.npix, job.pix0, job.s0, job.seed
+    max_depth, strategy, rr_start, eps = job.max_depth, job.strategy, job.rr_start, job.eps
+    W, H, eye, fwd, right, up = cam.width, cam.height, cam.eye, cam.forward, cam.right, cam.up
+    tan_half, ortho, half_h = cam.tan_half_fov, cam.orthographic, cam.half_height
+    P, N, F, NG, uvs = geo.positions, geo.normals, geo.faces, geo.face_normals, geo.uvs
+    tri_material, tri_light = geo.tri_material, geo.tri_light
+    materials, textures, tex_info = surf.materials, surf.textures, surf.tex_info
+    lights, area, area_tris, area_tri_cdf = lit.punctual, lit.area, lit.area_tris, lit.area_tri_cdf
+    light_cdf, light_sel, ambient, background = lit.area_cdf, lit.area_selection, lit.ambient, lit.background
+    radiance, aov_depth, aov_normal, aov_albedo = out.radiance, out.depth, out.normal, out.albedo
     buf, ib, rb, addr = ray_buffer()
     n_lights = lights.shape[0]
     use_area = light_cdf.shape[0] > 0 and strategy != 2
@@ -501,7 +524,7 @@ class _Light:
     """Area-light selection ∝ power: the CDF and the per-light probability."""
 
     def __init__(self, cs):
-        area = cs.area_lights if cs.area_lights is not None else np.zeros((0, 24))
+        area = cs.area_lights if cs.area_lights is not None else np.zeros((0, R.AREA_COLS))
         self.records = np.ascontiguousarray(area, dtype=np.float64)
         self.tris = np.ascontiguousarray(cs.area_tris if cs.area_tris is not None else np.zeros((0, 3, 3)))
         self.tri_cdf = np.ascontiguousarray(cs.area_tri_cdf if cs.area_tri_cdf is not None else np.zeros(0))
@@ -560,21 +583,26 @@ class PathAccumulator:
         self.rays = 0
         self.seconds = 0.0
         cam = cs.camera
-        lights = np.ascontiguousarray(cs.lights, dtype=np.float64)
         al = _Light(cs)
-        eps = 1e-5 * cs.extent
         self._seed = np.uint64(st.seed)
-        ambient = np.asarray(cs.ambient, dtype=np.float64)
-        background = np.asarray(st.background, dtype=np.float64)
-        self._cam = (cam, *(np.asarray(a, dtype=np.float64) for a in (cam.eye, cam.forward, cam.right, cam.up)))
+        self._cam = PathCamera(np.asarray(cam.eye, dtype=np.float64), np.asarray(cam.forward, dtype=np.float64),
+                               np.asarray(cam.right, dtype=np.float64), np.asarray(cam.up, dtype=np.float64),
+                               float(cam.tan_half_fov), bool(cam.orthographic), float(cam.half_height),
+                               int(st.width), int(st.height))
         if cs.n_triangles:
-            geometry = (cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material, cs.tri_light,
-                        cs.materials if cs.materials.shape[0] else np.zeros((1, 15)))
+            self._geo = Geometry(cs.positions, cs.normals, cs.faces, cs.face_normals, cs.tri_material,
+                                 cs.tri_light, np.ascontiguousarray(cs.uvs, dtype=np.float64))
+            materials = cs.materials if cs.materials.shape[0] else np.zeros((1, R.MATERIAL_COLS))
         else:
-            geometry = (np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
-                        np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 15)))
-        self._scene_args = geometry + (lights, al.records, al.tris, al.tri_cdf, al.cdf, al.sel, ambient, background,
-                                       eps, np.ascontiguousarray(cs.uvs, dtype=np.float64), cs.textures, cs.tex_info)
+            # Nothing to hit: one-element arrays the kernel never reads (every ray misses).
+            self._geo = Geometry(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int32), np.zeros((1, 3)),
+                                 np.zeros(1, dtype=np.int32), np.full(1, -1, dtype=np.int32), np.zeros((1, 2)))
+            materials = np.zeros((1, R.MATERIAL_COLS))
+        self._surf = Surfaces(materials, cs.textures, cs.tex_info)
+        self._lit = LightArrays(np.ascontiguousarray(cs.lights, dtype=np.float64), al.records, al.tris, al.tri_cdf,
+                                al.cdf, al.sel, np.asarray(cs.ambient, dtype=np.float64),
+                                np.asarray(st.background, dtype=np.float64))
+        self._eps = 1e-5 * cs.extent
         n = self.width * self.height
         self._sums = (np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
                       np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
@@ -617,8 +645,8 @@ class PathAccumulator:
         # Chunks of paths for the workers: several per thread, so that they finish together.
         chunk = max(CHUNK_PATHS, -(-n_max // (_CHUNK_DIV * self.threads)))
         st = self.cs.settings
-        cam, eye, fwd, right, up = self._cam
         handle = self._handle
+        out = PathOutput(batch.radiance, batch.depth, batch.normal, batch.albedo)
         stop = threading.Event()
         lock = threading.Lock()
         counters = [0]
@@ -626,10 +654,9 @@ class PathAccumulator:
         def trace_chunk(p0, m, pix0, np_chunk, s0):
             if stop.is_set():
                 return
-            rays = trace_paths(handle, p0, m, np_chunk, pix0, s0, W, H, self._seed, eye, fwd, right, up,
-                               cam.tan_half_fov, cam.orthographic, cam.half_height, st.max_depth, self.strategy,
-                               ROULETTE_START, *self._scene_args, batch.radiance, batch.depth, batch.normal,
-                               batch.albedo)
+            job = PathJob(p0, m, np_chunk, pix0, s0, self._seed, st.max_depth, self.strategy, ROULETTE_START,
+                          self._eps)
+            rays = trace_paths(handle, job, self._cam, self._geo, self._surf, self._lit, out)
             with lock:
                 counters[0] += rays
 
