@@ -59,6 +59,8 @@ class CompiledScene:
     uvs: np.ndarray = None           # (V, 2) float64 texture coordinates (zeros where a mesh has none)
     textures: np.ndarray = None      # (N, 3) float32 linear texels of every texture (shading/texture.py)
     tex_info: np.ndarray = None      # (T, TEX_COLS) int64; materials[:, M_KD_TEXTURE] indexes it
+    n_light_triangles: int = 0       # of n_triangles, those of [[lights]] area lights (not the objects')
+    scene_materials: list = field(default_factory=list)  # material_list less the area lights' black surface
 
     @property
     def n_area_lights(self) -> int:
@@ -242,8 +244,8 @@ def pack_camera(scene: Scene) -> PackedCamera:
 class BuildCache:
     """What compiling a scene again can reuse, owned by a render session (docs/sessions.md).
 
-    Objects and Materials are immutable, so built triangles are kept by object identity (and a
-    mesh file's modification time and size), and the joined geometry arrays by the identity of
+    Objects and Materials are immutable, so built triangles are kept by object identity (and the
+    identity of the mesh file as read, which is read again where it changed on disk), and the joined geometry arrays by the identity of
     the parts they join. A change of material, light, ambient or camera therefore repacks a few
     small records and reuses every geometry array, as a GPU renderer keeps its vertex buffers.
     """
@@ -254,14 +256,12 @@ class BuildCache:
 
 
 def _built(obj, scene, normals_override, cache: BuildCache, store: bool = True):
-    path = scene.resolve(obj.mesh) if obj.mesh is not None else None
-    try:
-        stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path is not None else None
-    except OSError:
-        stamp = None  # build_object reports the missing file
+    # The mesh file as the scene read it (read again only where it changed on disk since).
+    mesh_file = scene.mesh_file(obj) if obj.mesh is not None else None
     chosen = scene.material_of(obj)
     # The material only decides whether texture coordinates are kept; it is attached afresh below.
-    key = (id(obj), normals_override, str(path), stamp, None if chosen is None else chosen.kd_texture is not None)
+    file_key = None if mesh_file is None else (str(mesh_file.path), mesh_file.stamp)
+    key = (id(obj), normals_override, file_key, None if chosen is None else chosen.kd_texture is not None)
     hit = cache.built.get(key)
     if hit is not None and hit[0] is obj:
         meshes = hit[1]
@@ -419,6 +419,10 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None, trans
     pts = np.concatenate(pts)
     extent = float(max(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)), 1e-6))
 
+    n_light_triangles = sum(int(mesh.faces.shape[0]) for mesh, _, _ in parts if isinstance(mesh, _AreaMesh))
+    light_slots = {slot_index[slot] for mesh, _, slot in parts if isinstance(mesh, _AreaMesh)}
+    scene_materials = [m for k, m in enumerate(materials) if k not in light_slots]
     return CompiledScene(materials=np.ascontiguousarray(mat_rows), lights=np.ascontiguousarray(light_rows),
+                         n_light_triangles=n_light_triangles, scene_materials=scene_materials,
                          ambient=ambient, camera=camera, settings=settings, material_list=materials,
                          extent=extent, textures=textures, tex_info=tex_info, **geometry, **area_arrays)
