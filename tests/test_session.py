@@ -187,6 +187,64 @@ def test_material_light_and_camera_changes_keep_the_geometry():
         assert r._rays[2] is rays, path
 
 
+# The layers a session keeps between raster frames (raster/frame_cache.py): every change, in turn,
+# against a fresh session of the scene as it is then; images bit for bit.
+KEPT_CHANGES = [("materials.m.kd", [0.2, 0.3, 0.4]), ("materials.m.p", 7.0), ("lights.0.intensity", 2.0),
+                ("lights.1.color", [0.2, 1.0, 0.5]), ("lights.0.position", [1.0, 2.5, 0.5]),
+                ("lights.1.outer_angle", 20.0), ("ambient.intensity", 0.1), ("lights.2.intensity", 0.0),
+                ("lights.2.intensity", 1.2), ("camera.position", [0.5, 2.0, 4.0]), ("materials.m.model", "phong"),
+                ("render.reflection", "normalized"), ("objects.1.translate", [0.0, 1.0, 0.0]),
+                ("camera.fov", 40.0), ("render.samples", 4), ("render.shadows", False), ("render.shadows", True)]
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+@pytest.mark.parametrize("extra", [None, "rectangle"])
+def test_kept_frame_layers_equal_a_fresh_render(shading, extra):
+    lights = [POINT, SPOT, SUN] + ([LIGHTS[extra]] if extra else [])
+    r = pm.Renderer(plane_scene(lights, shading=shading))
+    r.render()
+    for path, value in KEPT_CHANGES:
+        r.set(path, value)
+        kept = r.render(aovs=["illuminance", "depth"])
+        fresh = pm.Renderer(r.scene).render(aovs=["illuminance", "depth"])
+        np.testing.assert_array_equal(kept.rgb, fresh.rgb, err_msg=path)
+        np.testing.assert_array_equal(kept.aovs["illuminance"], fresh.aovs["illuminance"], err_msg=path)
+        np.testing.assert_array_equal(kept.aovs["depth"], fresh.aovs["depth"], err_msg=path)
+
+
+def test_a_material_change_reuses_the_zbuffer_and_the_shadow_rays(monkeypatch):
+    import photometria.raster.renderer as renderer
+    import photometria.raster.shadows as shadows
+    drawn, traced = [], []
+    real_rasterize, real_trace = renderer.rasterize, shadows.trace_phong_shadows
+
+    def rasterize(*a, **k):
+        drawn.append(1)
+        return real_rasterize(*a, **k)
+
+    def trace(*a):
+        traced.append(tuple(bool(x) for x in a[11]))  # the trace flags, one per light
+        return real_trace(*a)
+
+    monkeypatch.setattr(renderer, "rasterize", rasterize)
+    monkeypatch.setattr(shadows, "trace_phong_shadows", trace)
+    r = pm.Renderer(plane_scene([POINT, SPOT, SUN]))
+    r.render()
+    assert drawn and traced and all(t == (True, True, True) for t in traced)
+
+    def frame(path, value):
+        drawn.clear()
+        traced.clear()
+        r.set(path, value)
+        r.render()
+        return len(drawn), set(traced)
+
+    assert frame("materials.m.kd", [0.2, 0.3, 0.4]) == (0, set())      # nothing drawn or traced
+    assert frame("lights.0.intensity", 3.0) == (0, set())               # shadows do not depend on it
+    assert frame("lights.1.position", [-0.4, 2.4, 0.6]) == (0, {(False, True, False)})  # that light alone
+    assert frame("camera.position", [0.5, 2.0, 4.0]) == (1, {(True, True, True)})
+
+
 def test_an_object_change_rebuilds_only_that_object():
     r = pm.Renderer(plane_scene([POINT]))
     r.render()

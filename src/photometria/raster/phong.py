@@ -29,10 +29,11 @@ MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
 
 @njit(cache=True, nogil=True)
 def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, materials, lights, reflection, ca,
-                     occluded, ray_index, has_vis, eye, fwd, ortho, background, rgb, chans, depth, want):
+                     vis, has_vis, eye, fwd, ortho, background, rgb, chans, depth, want):
     """Rows j0 … j1−1 of ``rgb``, ``chans`` and ``depth`` as ``resolve.shade_resolve`` computes them
     for a scene whose triangles are all Phong-shaded, without area lights or textures (same
-    arguments, less the shading points)."""
+    arguments, less the shading points; ``vis`` (L, H, W·S) is the shadow rays' answer,
+    ``shadows.trace_phong_shadows``)."""
     H, W, S = g_tri.shape
     L = lights.shape[0]
     n_max = W * S
@@ -43,14 +44,8 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
         if want[c]:
             want_aovs = True
     want_depth = want[7]
-    vis = np.ones(max((j1 - j0) * W * S * L if has_vis else 1, 1))
-    if has_vis:
-        for r in range(ray_index.shape[0]):
-            if occluded[r]:
-                vis[ray_index[r]] = 0.0
     # The row's samples, structure of arrays.
     pix = np.empty(n_max, dtype=np.int64)
-    kidx = np.empty(n_max, dtype=np.int64)
     X0 = np.empty(n_max); X1 = np.empty(n_max); X2 = np.empty(n_max)
     N0 = np.empty(n_max); N1 = np.empty(n_max); N2 = np.empty(n_max)
     V0 = np.empty(n_max); V1 = np.empty(n_max); V2 = np.empty(n_max)
@@ -99,7 +94,6 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
             s = pix[k] - i * S
             t = g_tri[j, i, s]
             hits[i] += 1
-            kidx[k] = ((j - j0) * W + i) * S + s
             x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F, P, N, NG,
                                                                   eye, fwd, ortho)
             X0[k] = x0; X1[k] = x1; X2[k] = x2
@@ -153,7 +147,7 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
             hard = lights[li, L_HARD_EDGE]; ex = lights[li, L_EXPONENT]
             if has_vis:
                 for k in range(n):
-                    W_V[k] = vis[kidx[k] * L + li]
+                    W_V[k] = vis[li, j, pix[k]]
             else:
                 for k in range(n):
                     W_V[k] = 1.0

@@ -14,7 +14,7 @@ from ..shading.records import M_KD, REFLECTION_NORMALIZED
 from .area import shade_area_lights
 from .parallel import run_chunks
 from .shade import assign_points, fill_points, point_textures
-from .shadows import light_visibility
+from .shadows import light_visibility, visibility_lights
 
 
 def place_points(cs, g, phong_points: bool):
@@ -22,6 +22,11 @@ def place_points(cs, g, phong_points: bool):
     vert_point, X, NS, NO, V, pmat, ptex) — positions, shading and offset normals, view vectors,
     materials and kd-texture colours of each point (see ``shade.py``). ``explain`` uses it too, so
     that a picked pixel's points are the very ones its frame lit."""
+    placed = _place(cs, g, phong_points)
+    return placed + (_point_textures(cs, g, placed),)
+
+
+def _place(cs, g, phong_points):
     cam = cs.camera
     P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
     sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
@@ -34,29 +39,50 @@ def place_points(cs, g, phong_points: bool):
     pmat = np.empty(n_points, dtype=np.int32)
     fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
                 cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
+    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat
+
+
+def _point_textures(cs, g, placed):
+    sample_point, tri_point, vert_point, X, _, _, _, pmat = placed
+    n_points = X.shape[0]
     if any(m.kd_texture is not None for m in cs.material_list):
         ptex = np.empty((n_points, 3))
-        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, F, cs.uvs, pmat, cs.materials,
+        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, cs.faces, cs.uvs, pmat, cs.materials,
                        cs.textures, cs.tex_info, ptex)
-    else:
-        ptex = np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
-    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat, ptex
+        return ptex
+    return np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
 
 
-def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick):
+def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick, reuse=None):
     """Number, place and light the shading points of the G-buffer ``g``.
 
     Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo) for ``resolve``:
     sample_point (H, W, S) is −1 for samples lit in resolve (all Phong samples unless
     ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance.
+    ``reuse``: the session's namespace for this G-buffer's points and shadow answers
+    (``frame_cache.points_cache``), or None.
     """
     st = cs.settings
-    sample_point, tri_point, vert_point, X, NS, NO, V, pmat, ptex = place_points(cs, g, phong_points)
+    placed = reuse.placed if reuse is not None else None
+    if placed is None:
+        placed = _place(cs, g, phong_points)
+        if reuse is not None:
+            reuse.placed = placed
+    sample_point, tri_point, vert_point, X, NS, NO, V, pmat = placed
+    ptex = _point_textures(cs, g, placed)
     n_points = X.shape[0]
     tick("shading points")
 
     if st.shadows:
-        vis = light_visibility(ray_scene, X, NS, NO, cs.lights, cs.extent, threads)
+        ray_lights = visibility_lights(cs.lights)
+        vis_key = (ray_scene, ray_lights.tobytes())
+        if reuse is not None and reuse.vis is not None and reuse.vis_key[0] is vis_key[0] \
+                and reuse.vis_key[1] == vis_key[1]:
+            vis = reuse.vis
+        else:
+            vis = light_visibility(ray_scene, X, NS, NO, ray_lights, cs.extent, threads)
+            if reuse is not None:
+                reuse.vis, reuse.vis_key = vis, vis_key
     else:
         vis = np.ones((n_points, cs.lights.shape[0]))
     tick("shadows")

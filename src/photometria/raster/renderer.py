@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from ..shading.records import AREA_COLS, M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
+from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key
 from .parallel import run_chunks
 from .rasterize import rasterize
 from .phong import shade_phong_rows
@@ -27,8 +26,9 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     ``aovs``: the names of the AOVs to compute (of RASTER_AOVS; others are ignored), each
     H×W×3 (``depth`` H×W); nothing is computed or written for an AOV not named.
     ``state``: a ``types.SimpleNamespace`` owned by the caller (a session) where the renderer
-    keeps the buffers it reuses from one frame to the next (z-buffer, scratch); None for a
-    one-off render. The returned arrays are always fresh (never reused by a later frame).
+    keeps what the next frame may reuse (``frame_cache.py``): the z-buffer, the shading points
+    and the shadow rays' answers, each for as long as what it depends on stays the same; None
+    for a one-off render. The returned arrays are always fresh (never reused by a later frame).
     """
     st = cs.settings
     W, H = st.width, st.height
@@ -37,7 +37,11 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     sample_off = pixel_sample_offsets(st.samples)
     S = sample_off.shape[0]
 
-    g = rasterize(cs, W, H, sample_off, state, threads)
+    view = view_key(cs, W, H, sample_off)
+    g = reused_gbuffer(state, view)
+    if g is None:
+        g = rasterize(cs, W, H, sample_off, state, threads)
+        keep_gbuffer(state, view, g)
     tick("rasterize")
 
     # Flat and Gouraud triangles are lit at shading points (centroids, vertices); so are Phong
@@ -49,7 +53,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     if needs_points:
         from .points import shading_points
         sample_point, tri_point, vert_point, terms, NS, X, albedo = shading_points(
-            cs, ray_scene, g, phong_points, reflection, threads, tick)
+            cs, ray_scene, g, phong_points, reflection, threads, tick, reuse=points_cache(state, cs, view, phong_points))
     else:
         sample_point = np.full((1, 1, 1), -1, dtype=np.int64)
         tri_point = np.zeros(1, dtype=np.int64)
@@ -68,59 +72,39 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     L = cs.lights.shape[0]
     inline_shadows = bool(st.shadows and ray_scene is not None and L > 0)
     eps = 1e-5 * cs.extent
+    if inline_shadows:
+        from .shadows import trace_phong_shadows, visibility_lights
+        ray_lights = visibility_lights(cs.lights)
+        vis, trace, commit = phong_visibility(state, cs, view, phong_points, ray_scene, ray_lights, (L, H, W * S))
+        handle = ray_scene.embree().handle if trace.any() else 0
+    else:
+        vis, trace, commit = np.ones((1, 1, 1), dtype=np.uint8), np.zeros(max(L, 1), dtype=np.bool_), None
     rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
     n_chunks = (H + rows - 1) // rows
-    scratch = _thread_scratch(state)
-    no_rays = (np.zeros(0, dtype=np.bool_), np.zeros(0, dtype=np.int64))
     args = (g.tri, g.b1, g.b2, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading)
 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
-        occluded, ray_index = no_rays
-        if inline_shadows:
-            from .shadows import phong_shadow_rays
-            org, dirs, tfar, index = _rays(scratch, (j1 - j0) * W * S * L)
-            n = phong_shadow_rays(j0, j1, *args, cs.lights, cam.eye, cam.forward, cam.orthographic, eps,
-                                  sample_point, org, dirs, tfar, index)
-            if n:
-                occluded = ray_scene.occluded(org[:n], dirs[:n], tfar[:n], 1)
-                ray_index = index[:n]
+        if inline_shadows and handle:
+            trace_phong_shadows(j0, j1, *args, ray_lights, trace, cam.eye, cam.forward, cam.orthographic, eps,
+                                sample_point, handle, vis)
         if not needs_points:
             shade_phong_rows(j0, j1, *args[:7], cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient,
-                             occluded, ray_index, inline_shadows, cam.eye, cam.forward, cam.orthographic,
+                             vis, inline_shadows, cam.eye, cam.forward, cam.orthographic,
                              background, rgb, chans, depth, want)
             return
         from .resolve import shade_resolve
-        shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, occluded,
-                      ray_index, inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
+        shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, vis,
+                      inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
                       cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic,
                       background, rgb, chans, depth, want)
 
     run_chunks(chunk, n_chunks, threads)
+    if commit is not None:
+        commit()
     tick("shade")
     tick("resolve")
     out = {name: chans[k] for k, name in enumerate(AOV_CHANNELS) if want[k]}
     if want[-1]:
         out["depth"] = depth
     return rgb, out
-
-
-def _thread_scratch(state):
-    """Per-thread shadow-ray buffers, kept in the caller's state between frames."""
-    if state is None:
-        return {}
-    held = getattr(state, "ray_scratch", None)
-    if held is None:
-        held = state.ray_scratch = {}
-    return held
-
-
-def _rays(scratch, n):
-    key = threading.get_ident()
-    held = scratch.get(key)
-    if held is None or held[0].shape[0] < n:
-        n = max(n, 1)
-        held = (np.empty((n, 3), dtype=np.float32), np.empty((n, 3), dtype=np.float32),
-                np.empty(n, dtype=np.float32), np.empty(n, dtype=np.int64))
-        scratch[key] = held
-    return held

@@ -65,7 +65,7 @@ def _point_radiance(q, terms, NS, albedo, want_aovs, acc):
 
 @njit(cache=True, nogil=True)
 def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_material, materials, lights,
-                  reflection, ca, occluded, ray_index, has_vis, sample_point, tri_point, vert_point, terms, NS,
+                  reflection, ca, vis, has_vis, sample_point, tri_point, vert_point, terms, NS,
                   X, albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
                   want):
     """Rows j0 … j1−1 of ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of (H, W, 3) arrays in
@@ -73,9 +73,8 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
     hit, +inf if none); ``want`` says which AOVs to write (the others may be 1×1 placeholders).
 
     Phong samples with sample_point < 0 (or ``sample_point`` a 1×1×1 placeholder) are lit here
-    by ``shade_sample``; where ``has_vis``, light l is hidden from the sample at local index k
-    (row j0 first, then by pixel and sample) if ``occluded[r]`` for an r with ray_index[r] =
-    k·L + l. Other samples read ``terms`` (P, 12) of their shading points, and ``NS``, ``X``,
+    by ``shade_sample``; where ``has_vis``, light l is hidden from sample s of pixel (i, j)
+    where vis[l, j, i·S + s] == 0 (``shadows.trace_phong_shadows``). Other samples read ``terms`` (P, 12) of their shading points, and ``NS``, ``X``,
     ``albedo`` (P, 3) for the AOVs. An emitter seen from its emitting side adds its radiance (the
     ``emission`` AOV).
     """
@@ -88,11 +87,7 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
             want_aovs = True
     want_depth = want[7]
     per_sample_points = sample_point.shape[0] == H
-    vis = np.ones(max((j1 - j0) * W * S * L if has_vis else L, 1))
-    if has_vis:
-        for r in range(ray_index.shape[0]):
-            if occluded[r]:
-                vis[ray_index[r]] = 0.0
+    wv = np.ones(max(L, 1))  # one sample's visibility of each light
     acc = np.zeros(21)
     for j in range(j0, j1):
         for i in range(W):
@@ -131,9 +126,11 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                         # Lit here, at the sample's own point (the same one its shadow rays left from).
                         x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, b1, b2, F, P, N, NG, eye, fwd,
                                                                               ortho)
-                        base = (((j - j0) * W + i) * S + s) * L if has_vis else 0
+                        if has_vis:
+                            for li in range(L):
+                                wv[li] = vis[li, j, i * S + s]
                         m = tri_material[t]
-                        sh = shade_sample(materials, m, 1.0, 1.0, 1.0, lights, vis, base, reflection, ca,
+                        sh = shade_sample(materials, m, 1.0, 1.0, 1.0, lights, wv, 0, reflection, ca,
                                           x0, x1, x2, n0, n1, n2, v0, v1, v2)
                         c0 += sh[0] + sh[3] + sh[6]
                         c1 += sh[1] + sh[4] + sh[7]
@@ -205,6 +202,6 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X
     has its point in ``sample_point``): the form ``explain`` uses for one pixel."""
     n_tris = F.shape[0]
     shade_resolve(0, g_tri.shape[0], g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, np.zeros(max(n_tris, 1), np.int32),
-                  np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), np.zeros(0, np.bool_),
-                  np.zeros(0, np.int64), False, sample_point, tri_point, vert_point, terms, NS, X, albedo, tri_light,
+                  np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), np.ones((1, 1, 1), np.uint8),
+                  False, sample_point, tri_point, vert_point, terms, NS, X, albedo, tri_light,
                   area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want)

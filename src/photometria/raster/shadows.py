@@ -5,7 +5,8 @@ facing away from a light, or outside a spot's cone, costs nothing. The ray start
 off the surface along the geometric normal on the light's side, which removes shadow acne without
 letting light leak through contacts: the offset is 1e-5 of the scene's size (Embree works in
 float32, whose rounding is ~1e-7 of the coordinates), and the ray stops the same distance short
-of a point light.
+of a point light. The raster frame's own samples trace theirs in packets of 16 neighbours
+(``trace_phong_shadows``); shading points in one batch (``light_visibility``).
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ import numpy as np
 from numba import njit
 
 from ..shading.lights import light_arrival_at
-from ..shading.records import SHADING_PHONG
+from ..shading.records import L_RGB, SHADING_PHONG
+from ..trace.embree import PACKET, PACKET_WORDS, occluded_packet, packet_buffers, set_packet_ray
 from .parallel import run_chunks
 from .shade import phong_point
 
 FAR = 1e30  # tfar for directional lights (float32-safe)
+TILE = 4    # packets gather the rays of TILE×TILE pixels (16 at one sample per pixel)
 
 
 @njit(cache=True, nogil=True)
@@ -52,47 +55,91 @@ def fill_shadow_rays(chunk, n_chunks, X, NS, NO, lights, start, eps, org, dirs, 
             r += 1
 
 
+def visibility_lights(lights: np.ndarray) -> np.ndarray:
+    """The light records the shadow rays are cast for: colour·intensity replaced by 1 (or 0 for
+    a light that delivers nothing). Which pairs get a ray then depends on where a light's
+    falloff and cone leave anything (and on n·l), not on how much it delivers: a pair that now
+    gets a ray for nothing does not change the image (its E is 0 whatever the answer), and a
+    change of colour or intensity alone leaves every answer as it was (raster/renderer.py keeps
+    them)."""
+    out = np.array(lights, dtype=np.float64, copy=True)
+    if out.shape[0]:
+        lit = (out[:, L_RGB:L_RGB + 3] > 0.0).any(axis=1)
+        out[:, L_RGB:L_RGB + 3] = np.where(lit, 1.0, 0.0)[:, None]
+    return out
+
+
 @njit(cache=True, nogil=True)
-def phong_shadow_rays(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, lights, eye, fwd, ortho, eps,
-                      sample_point, org, dirs, tfar, ray_index):
-    """The shadow rays of the Phong samples of rows j0 … j1−1 that are lit in ``resolve`` (those
-    without a shading point of their own: sample_point < 0, or a 1×1×1 placeholder); returns how
-    many. ray_index[r] = k·L + l for the sample at local index k (see ``resolve.shade_resolve``)
-    and light l. The same pairs as ``fill_shadow_rays``: only where the light delivers E > 0 and
-    n·l > 0, from a point offset along the geometric normal on the light's side."""
+def trace_phong_shadows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, lights, trace, eye, fwd, ortho, eps,
+                        sample_point, scene, vis):
+    """The shadow rays of the Phong samples of rows j0 … j1−1 that are lit in ``resolve`` or
+    ``phong`` (those without a shading point of their own: sample_point < 0, or a 1×1×1
+    placeholder), for each light l with ``trace[l]``: vis[l, j, i·S + s] = 0 where the light is
+    hidden from sample s of pixel (i, j), 1 elsewhere in those rows.
+
+    The same pairs and rays as ``fill_shadow_rays``: only where the light delivers E > 0 and
+    n·l > 0, from a point offset along the geometric normal on the light's side. They go as
+    packets of 16 (``embree.occluded_packet``), one packet being filled per light, walking the
+    rows four at a time in tiles of 4×4 pixels: a packet's rays leave from nearby points."""
     H, W, S = g_tri.shape
     L = lights.shape[0]
     per_sample_points = sample_point.shape[0] == H
-    r = 0
-    for j in range(j0, j1):
-        for i in range(W):
-            for s in range(S):
-                t = g_tri[j, i, s]
-                if t < 0 or tri_shading[t] != SHADING_PHONG:
-                    continue
-                if per_sample_points and sample_point[j, i, s] >= 0:
-                    continue
-                x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F, P, N, NG,
-                                                                      eye, fwd, ortho)
-                o0 = sgn * NG[t, 0]
-                o1 = sgn * NG[t, 1]
-                o2 = sgn * NG[t, 2]
-                k = ((j - j0) * W + i) * S + s
-                for li in range(L):
-                    lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, li, x0, x1, x2)
-                    if not (max(e0, max(e1, e2)) > 0.0 and n0 * lx + n1 * ly + n2 * lz > 0.0):
-                        continue
-                    side = 1.0 if o0 * lx + o1 * ly + o2 * lz >= 0.0 else -1.0
-                    org[r, 0] = x0 + side * eps * o0
-                    org[r, 1] = x1 + side * eps * o1
-                    org[r, 2] = x2 + side * eps * o2
-                    dirs[r, 0] = lx
-                    dirs[r, 1] = ly
-                    dirs[r, 2] = lz
-                    tfar[r] = FAR if dist > FAR else max(dist - 2.0 * eps, 0.0)
-                    ray_index[r] = k * L + li
-                    r += 1
-    return r
+    any_trace = False
+    for li in range(L):
+        if trace[li]:
+            any_trace = True
+            for j in range(j0, j1):
+                vis[li, j, :] = 1
+    if not any_trace or scene == 0:
+        return
+    buf, ib, first = packet_buffers(L)
+    count = np.zeros(L, dtype=np.int64)
+    lane_j = np.empty((L, PACKET), dtype=np.int64)
+    lane_p = np.empty((L, PACKET), dtype=np.int64)
+    for jb in range(j0, j1, TILE):
+        for ib0 in range(0, W, TILE):
+            for j in range(jb, min(jb + TILE, j1)):
+                for i in range(ib0, min(ib0 + TILE, W)):
+                    for s in range(S):
+                        t = g_tri[j, i, s]
+                        if t < 0 or tri_shading[t] != SHADING_PHONG:
+                            continue
+                        if per_sample_points and sample_point[j, i, s] >= 0:
+                            continue
+                        x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F,
+                                                                              P, N, NG, eye, fwd, ortho)
+                        o0 = sgn * NG[t, 0]
+                        o1 = sgn * NG[t, 1]
+                        o2 = sgn * NG[t, 2]
+                        for li in range(L):
+                            if not trace[li]:
+                                continue
+                            lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, li, x0, x1, x2)
+                            if not (max(e0, max(e1, e2)) > 0.0 and n0 * lx + n1 * ly + n2 * lz > 0.0):
+                                continue
+                            side = 1.0 if o0 * lx + o1 * ly + o2 * lz >= 0.0 else -1.0
+                            w = first + li * PACKET_WORDS
+                            lane = count[li]
+                            set_packet_ray(buf, ib, w, lane, x0 + side * eps * o0, x1 + side * eps * o1,
+                                           x2 + side * eps * o2, lx, ly, lz,
+                                           FAR if dist > FAR else max(dist - 2.0 * eps, 0.0))
+                            lane_j[li, lane] = j
+                            lane_p[li, lane] = i * S + s
+                            count[li] = lane + 1
+                            if lane + 1 == PACKET:
+                                _flush(scene, buf, ib, w, PACKET, lane_j[li], lane_p[li], vis[li])
+                                count[li] = 0
+    for li in range(L):
+        if count[li]:
+            _flush(scene, buf, ib, first + li * PACKET_WORDS, count[li], lane_j[li], lane_p[li], vis[li])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _flush(scene, buf, ib, w, n, lane_j, lane_p, vis):
+    occluded_packet(scene, buf, ib, w, n)
+    for lane in range(n):
+        if buf[w + 8 * PACKET + lane] < 0.0:
+            vis[lane_j[lane], lane_p[lane]] = 0
 
 
 def light_visibility(ray_scene, X, NS, NO, lights, extent, threads) -> np.ndarray:

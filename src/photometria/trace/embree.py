@@ -14,6 +14,12 @@ Embree 4's single-ray structures (rtcore_ray.h), 16-byte aligned:
 ``rtcIntersect1(scene, RTCRayHit*, RTCIntersectArguments*)`` and ``rtcOccluded1(scene, RTCRay*,
 RTCOccludedArguments*)`` take NULL arguments for the defaults; a blocked shadow ray comes back
 with tfar = −inf, a missed ray with geomID = RTC_INVALID_GEOMETRY_ID (0xFFFFFFFF).
+
+Shadow rays of neighbouring pixels toward one light also go as packets of 16
+(``rtcOccluded16(const int* valid, scene, RTCRay16*, RTCOccludedArguments*)``): the same
+twelve fields, each an array of 16 (structure of arrays, 64-byte aligned), and a 64-byte
+aligned mask of 16 ints (−1: the lane holds a ray, 0: it is empty). Embree traverses the BVH
+once for the packet's rays together; each lane's answer is the one ``rtcOccluded1`` gives.
 """
 
 from __future__ import annotations
@@ -137,6 +143,11 @@ library()
 # Pointers pass as uintp: the same register and width as void* on every 64-bit ABI.
 rtc_intersect1 = types.ExternalFunction("rtcIntersect1", types.void(types.uintp, types.uintp, types.uintp))
 rtc_occluded1 = types.ExternalFunction("rtcOccluded1", types.void(types.uintp, types.uintp, types.uintp))
+rtc_occluded16 = types.ExternalFunction("rtcOccluded16",
+                                        types.void(types.uintp, types.uintp, types.uintp, types.uintp))
+
+PACKET = 16                       # rays per packet
+PACKET_WORDS = 12 * PACKET + PACKET  # a RTCRay16 (12 fields × 16 lanes) and its valid mask, 832 bytes
 
 
 @njit(cache=True, inline="always")
@@ -195,3 +206,40 @@ def occluded_batch(scene, org, dirs, tfar, a, b, out):
     for i in range(a, b):
         out[i] = occluded(scene, buf, ib, k, addr, org[i, 0], org[i, 1], org[i, 2],
                           dirs[i, 0], dirs[i, 1], dirs[i, 2], tfar[i])
+
+
+@njit(cache=True, inline="always")
+def packet_buffers(n):
+    """Scratch for ``n`` ray packets: (float32 words, int32 view, first word of packet 0). Packet
+    k's RTCRay16 starts at word first + k·PACKET_WORDS (64-byte aligned: PACKET_WORDS·4 is a
+    multiple of 64), its valid mask 12·PACKET words later."""
+    buf = np.zeros(n * PACKET_WORDS + PACKET, dtype=np.float32)
+    addr = buf.ctypes.data
+    return buf, buf.view(np.int32), ((64 - addr % 64) % 64) // 4
+
+
+@njit(cache=True, inline="always")
+def set_packet_ray(buf, ib, w, lane, o0, o1, o2, d0, d1, d2, tfar):
+    """Lane ``lane`` of the packet at word w: the ray o + t·d, 0 ≤ t ≤ tfar (float32)."""
+    buf[w + lane] = o0
+    buf[w + PACKET + lane] = o1
+    buf[w + 2 * PACKET + lane] = o2
+    buf[w + 3 * PACKET + lane] = 0.0           # tnear
+    buf[w + 4 * PACKET + lane] = d0
+    buf[w + 5 * PACKET + lane] = d1
+    buf[w + 6 * PACKET + lane] = d2
+    buf[w + 7 * PACKET + lane] = 0.0           # time
+    buf[w + 8 * PACKET + lane] = tfar
+    ib[w + 9 * PACKET + lane] = -1             # mask: every geometry
+    ib[w + 10 * PACKET + lane] = 0             # id
+    ib[w + 11 * PACKET + lane] = 0             # flags
+
+
+@njit(cache=True, inline="always")
+def occluded_packet(scene, buf, ib, w, count):
+    """Trace lanes 0 … count−1 of the packet at word w; afterwards lane k is blocked where
+    ``buf[w + 8·PACKET + k] < 0`` (Embree sets tfar = −inf on any hit)."""
+    for lane in range(PACKET):
+        ib[w + 12 * PACKET + lane] = -1 if lane < count else 0
+    base = buf.ctypes.data + 4 * w
+    rtc_occluded16(base + 4 * 12 * PACKET, scene, base, 0)
