@@ -20,14 +20,30 @@ from numba import njit
 from ..shading.lights import arrival
 from ..shading.models import INV_PI, blinn_phong_base, phong_base, specular_normalization
 from ..shading.records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL,
-                               L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, M_KA, M_KD, M_KS, M_MODEL, M_P,
-                               MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG, REFLECTION_CLASSIC)
+                               L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
+                               M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
+                               REFLECTION_CLASSIC)
 from .shade import phong_point
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _arrivals(kind, rec, ex, n, X0, X1, X2, L0, L1, L2, E0, E1, E2):
+    """``arrival`` of one light (its record's fields ``rec``, a spot's exponent ``ex``) at samples
+    0 … n−1, into l = (L0, L1, L2) and E = (E0, E1, E2)."""
+    q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard = rec
+    for k in range(n):
+        lx, ly, lz, dist, e0, e1, e2 = arrival(kind, q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng,
+                                               cos_outer, cos_inner, hard, ex, X0[k], X1[k], X2[k])
+        L0[k] = lx; L1[k] = ly; L2[k] = lz
+        E0[k] = e0; E1[k] = e1; E2[k] = e2
+
+
+# The numpy error model: a division by zero gives inf or nan (as IEEE arithmetic does) instead of
+# a check and a raise at every division, which would keep the loops off SIMD lanes; the
+# formulas guard their divisions themselves.
+@njit(cache=True, nogil=True, error_model="numpy")
 def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, materials, lights, reflection, ca,
                      vis, has_vis, eye, fwd, ortho, background, rgb, chans, depth, want):
     """Rows j0 … j1−1 of ``rgb``, ``chans`` and ``depth`` as ``resolve.shade_resolve`` computes them
@@ -59,6 +75,8 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
     BASE = np.empty(n_max)
     LOBE = np.empty(n_max)
     PB = np.empty(n_max)
+    AL0 = np.empty(n_max); AL1 = np.empty(n_max); AL2 = np.empty(n_max)   # l
+    AE0 = np.empty(n_max); AE1 = np.empty(n_max); AE2 = np.empty(n_max)   # E
     EC0 = np.empty(n_max); EC1 = np.empty(n_max); EC2 = np.empty(n_max)   # E·w·cos
     ES0 = np.empty(n_max); ES1 = np.empty(n_max); ES2 = np.empty(n_max)   # E·w (·cos if normalized)
     # Per-sample sums: ambient, diffuse, specular, illuminance (×3).
@@ -66,13 +84,45 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
     acc = np.zeros((W, 21))
     hits = np.zeros(W, dtype=np.int64)
     dsum = np.zeros(W)
+    # Each material's numbers, once (the same products as per sample).
+    K = materials.shape[0]
+    m_model = np.empty(K, dtype=np.int64)
+    m_whole = np.empty(K, dtype=np.int64)
+    m_bits = np.zeros(K, dtype=np.int64)
+    m_num = np.empty((K, 11))  # p, specular factor, ka·ca ×3, kd ×3, ks ×3
+    for m in range(K):
+        model = int(materials[m, M_MODEL])
+        p = materials[m, M_P]
+        m_model[m] = model
+        whole = -1
+        if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
+            whole = int(p)
+            while (whole >> m_bits[m]) > 0:
+                m_bits[m] += 1
+        m_whole[m] = whole
+        m_num[m, 0] = p
+        m_num[m, 1] = specular_normalization(model, p) if normalized else INV_PI
+        has_spec = model != MODEL_LAMBERT
+        for d in range(3):
+            m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
+            m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
+            m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    TRI = np.empty(n_max, dtype=np.int64)
+    PI = np.empty(n_max, dtype=np.int64)    # the sample's pixel column
+    B1 = np.empty(n_max); B2 = np.empty(n_max)
     for j in range(j0, j1):
         n = 0
         for i in range(W):
             hits[i] = 0
             for s in range(S):
-                if g_tri[j, i, s] >= 0:
+                t = g_tri[j, i, s]
+                if t >= 0:
                     pix[n] = i * S + s
+                    PI[n] = i
+                    TRI[n] = t
+                    B1[n] = g_b1[j, i, s]
+                    B2[n] = g_b2[j, i, s]
+                    hits[i] += 1
                     n += 1
         if n == 0:
             for i in range(W):
@@ -88,53 +138,44 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
                             for d in range(3):
                                 o[j, i, d] = 0.0
             continue
-        p_bits = 0
+        # Shading points, then materials, each in a loop of its own (branch-free: SIMD lanes).
         for k in range(n):
-            i = pix[k] // S
-            s = pix[k] - i * S
-            t = g_tri[j, i, s]
-            hits[i] += 1
-            x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(t, g_b1[j, i, s], g_b2[j, i, s], F, P, N, NG,
-                                                                  eye, fwd, ortho)
+            x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(TRI[k], B1[k], B2[k], F, P, N, NG, eye, fwd, ortho)
             X0[k] = x0; X1[k] = x1; X2[k] = x2
             N0[k] = n0; N1[k] = n1; N2[k] = n2
             V0[k] = v0; V1[k] = v1; V2[k] = v2
-            m = tri_material[t]
-            model = int(materials[m, M_MODEL])
-            p = materials[m, M_P]
-            MODEL[k] = model
-            PE[k] = p
-            whole = -1
-            if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
-                whole = int(p)
-                while (whole >> p_bits) > 0:
-                    p_bits += 1
-            PW[k] = whole
-            SF[k] = specular_normalization(model, p) if normalized else INV_PI
-            T[0, k] = materials[m, M_KA] * ca[0]  # no textures here
-            T[1, k] = materials[m, M_KA + 1] * ca[1]
-            T[2, k] = materials[m, M_KA + 2] * ca[2]
-            for c in range(3, 12):
+        p_bits = 0
+        for k in range(n):
+            m = tri_material[TRI[k]]
+            MODEL[k] = m_model[m]
+            PW[k] = m_whole[m]
+            p_bits = max(p_bits, m_bits[m])
+            PE[k] = m_num[m, 0]
+            SF[k] = m_num[m, 1]
+            T[0, k] = m_num[m, 2]
+            T[1, k] = m_num[m, 3]
+            T[2, k] = m_num[m, 4]
+            KD0[k] = m_num[m, 5]; KD1[k] = m_num[m, 6]; KD2[k] = m_num[m, 7]
+            KS0[k] = m_num[m, 8]; KS1[k] = m_num[m, 9]; KS2[k] = m_num[m, 10]
+        for c in range(3, 12):
+            for k in range(n):
                 T[c, k] = 0.0
-            KD0[k] = materials[m, M_KD] * 1.0
-            KD1[k] = materials[m, M_KD + 1] * 1.0
-            KD2[k] = materials[m, M_KD + 2] * 1.0
-            has_spec = model != MODEL_LAMBERT
-            KS0[k] = materials[m, M_KS] if has_spec else 0.0
-            KS1[k] = materials[m, M_KS + 1] if has_spec else 0.0
-            KS2[k] = materials[m, M_KS + 2] if has_spec else 0.0
-            if want_aovs:
-                acc[i, 12] += n0
-                acc[i, 13] += n1
-                acc[i, 14] += n2
-                for d in range(3):
-                    acc[i, 15 + d] += materials[m, M_KD + d]
-            if want_depth:
-                e0 = x0 - eye[0]
-                e1 = x1 - eye[1]
-                e2 = x2 - eye[2]
-                dsum[i] += (e0 * fwd[0] + e1 * fwd[1] + e2 * fwd[2]) if ortho else math.sqrt(
-                    e0 * e0 + e1 * e1 + e2 * e2)
+        if want_aovs or want_depth:
+            for k in range(n):
+                i = PI[k]
+                if want_aovs:
+                    acc[i, 12] += N0[k]
+                    acc[i, 13] += N1[k]
+                    acc[i, 14] += N2[k]
+                    m = tri_material[TRI[k]]
+                    for d in range(3):
+                        acc[i, 15 + d] += materials[m, M_KD + d]
+                if want_depth:
+                    e0 = X0[k] - eye[0]
+                    e1 = X1[k] - eye[1]
+                    e2 = X2[k] - eye[2]
+                    dsum[i] += (e0 * fwd[0] + e1 * fwd[1] + e2 * fwd[2]) if ortho else math.sqrt(
+                        e0 * e0 + e1 * e1 + e2 * e2)
         for li in range(L):
             kind = lights[li, L_TYPE]
             q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]
@@ -151,11 +192,23 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
             else:
                 for k in range(n):
                     W_V[k] = 1.0
-            # The light's arrival, n·l and the lobe's base at every sample: no calls, no
-            # branches the compiler cannot turn into selects (but pow for a spot's exponent).
+            # The light's arrival at every sample, in a loop of its own for each kind of light:
+            # the kind (and a spot's exponent 0) known to the compiler leave no branch or pow
+            # in the loop, which then runs on SIMD lanes.
+            rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
+            if kind == LIGHT_DIRECTIONAL:
+                _arrivals(LIGHT_DIRECTIONAL, rec, ex, n, X0, X1, X2, AL0, AL1, AL2, AE0, AE1, AE2)
+            elif kind == LIGHT_SPOT and ex == 0.0:
+                _arrivals(LIGHT_SPOT, rec, 0.0, n, X0, X1, X2, AL0, AL1, AL2, AE0, AE1, AE2)
+            elif kind == LIGHT_SPOT:
+                _arrivals(LIGHT_SPOT, rec, ex, n, X0, X1, X2, AL0, AL1, AL2, AE0, AE1, AE2)
+            else:
+                _arrivals(LIGHT_POINT, rec, ex, n, X0, X1, X2, AL0, AL1, AL2, AE0, AE1, AE2)
+            # n·l and the lobe's base at every sample: no calls, no branches the compiler cannot
+            # turn into selects.
             for k in range(n):
-                lx, ly, lz, dist, e0, e1, e2 = arrival(kind, q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl,
-                                                       kq, rng, cos_outer, cos_inner, hard, ex, X0[k], X1[k], X2[k])
+                lx = AL0[k]; ly = AL1[k]; lz = AL2[k]
+                e0 = AE0[k]; e1 = AE1[k]; e2 = AE2[k]
                 n0 = N0[k]; n1 = N1[k]; n2 = N2[k]
                 v0 = V0[k]; v1 = V1[k]; v2 = V2[k]
                 cos_l = n0 * lx + n1 * ly + n2 * lz
@@ -204,7 +257,7 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
         # The box filter: the row's samples back to their pixels.
         if want_aovs:
             for k in range(n):
-                i = pix[k] // S
+                i = PI[k]
                 for c in range(12):
                     acc[i, c] += T[c, k]
             for i in range(W):
@@ -233,7 +286,7 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
                 for i in range(W):
                     acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0
                 for k in range(n):
-                    i = pix[k] // S
+                    i = PI[k]
                     acc[i, 0] += T[0, k] + T[3, k] + T[6, k]
                     acc[i, 1] += T[1, k] + T[4, k] + T[7, k]
                     acc[i, 2] += T[2, k] + T[5, k] + T[8, k]
