@@ -5,7 +5,8 @@ For each case of ``scenes.CASES`` this script
 1. builds a photometria Scene in Python from the very data the peer draws (``scenes.build_mesh``,
    ``CAMERA``, ``LIGHTS``, ``AMBIENT``, ``MATERIAL``, ``RENDER`` plus width/height/shading),
 2. times ``photometria.render`` (one warm-up render first, so numba compilation is excluded, then
-   the median of ``--repeats`` renders, wall time around the call), with ``shadows = false`` as
+   the median of ``--repeats`` renders, wall time around the call; before each, the session's kept
+   z-buffer and shadow answers are dropped, so every frame is drawn whole), with ``shadows = false`` as
    ``scenes.RENDER`` asks and again with shadows on (the docs' default, an extra column),
 3. runs the peer right after it (``peer_llvmpipe.py --json --case K --save DIR`` under the
    interpreter of ``--peer-python`` / ``$PEER_PYTHON``, since moderngl is not a photometria
@@ -142,10 +143,24 @@ class _Probe:
             mod_render.compile_scene, mod_rays.RayScene = real_compile, real_rayscene
 
 
+def forget_kept_layers():
+    """Make the next render() draw its frame from scratch, as llvmpipe does every frame: a render
+    session keeps the z-buffer, shading points and shadow answers while nothing they depend on
+    changes (photometria.raster.frame_cache; older trees keep nothing)."""
+    try:
+        from photometria.raster.frame_cache import forget
+    except ImportError:
+        return
+    held = getattr(getattr(RENDER_MODULE, "_last", None), "session", None)
+    if held is not None:
+        forget(held[1]._raster_state)
+
+
 def timed_render(scene, probe):
-    """(seconds, Image, {stage: seconds}) of one render() call."""
+    """(seconds, Image, {stage: seconds}) of one render() call, a whole frame drawn."""
     probe.marks = []
     gc.collect()
+    forget_kept_layers()
     probe.mark("start")
     img = render(scene, progress=probe.mark, aovs=("depth",))  # the image and its coverage, as the peer draws
     probe.mark("end")

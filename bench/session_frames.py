@@ -3,7 +3,10 @@
 For the demo scene (and optionally another TOML scene) it times, back to back and interleaved
 so that the machine's load drifts alike for all of them:
 
-* ``frame``      — ``r.render()`` again with nothing changed (the steady state);
+* ``frame``      — ``r.render()`` of the same scene drawn whole: the layers the session keeps
+  (z-buffer, shading points, shadow answers; ``photometria.raster.frame_cache``) dropped first,
+  the cost of a frame after a camera move;
+* ``kept frame`` — ``r.render()`` again with nothing changed (every kept layer reused);
 * ``set + frame`` for a material, a light, the ambient light, the camera and a render key —
   ``r.set(PATH, value)`` then ``r.render()``: the goal is a ratio ≤ 1 to ``frame`` (re-shading,
   no geometry rebuilt);
@@ -57,9 +60,17 @@ def main() -> None:
         t0 = list(scene.objects[0].translate)
         changes.append(("object", "objects.0.translate", (t0, [t0[0] + 0.01, t0[1], t0[2]])))
 
-    times = {name: [] for name in ["frame"] + [c[0] for c in changes] + ["render()", "render(aovs=())", "pick"]}
+    try:
+        from photometria.raster.frame_cache import forget
+    except ImportError:  # a tree that keeps nothing between frames
+        def forget(state):
+            pass
+    names = ["frame", "kept frame"] + [c[0] for c in changes] + ["render()", "render(aovs=())", "pick"]
+    times = {name: [] for name in names}
     for k in range(args.repeats):
+        forget(r._raster_state)
         t = time.perf_counter(); r.render(); times["frame"].append(time.perf_counter() - t)
+        t = time.perf_counter(); r.render(); times["kept frame"].append(time.perf_counter() - t)
         for name, path, values in changes:
             t = time.perf_counter()
             r.set(path, values[(k + 1) % 2])

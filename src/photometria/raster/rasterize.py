@@ -202,23 +202,69 @@ def piece_boxes(piece_x, piece_y, W, H, off_min_x, off_max_x, off_min_y, off_max
                     W, H, off_min_x, off_max_x, off_min_y, off_max_y, box, q)
 
 
-@njit(cache=True, nogil=True)
+# Triangles at least this many pixels wide walk each row only over a span found from the edge
+# functions (with a pixel to spare on each side); narrower ones test their whole box.
+SPAN_WIDTH = 8
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
+    """Narrow [lo, hi] (sample x positions) to where l = ((xa − px)·cb − (xb − px)·ca)·inv_area
+    may be ≥ 0, with one pixel to spare; unchanged where the bound is not certain to a quarter
+    pixel: ``err`` bounds the rounding of the l the samples are tested with (an edge about
+    parallel to the row, or coordinates whose rounding is too coarse, keep the whole row)."""
+    slope = (ca - cb) * inv_area
+    if not (abs(slope) * 0.25 > err):
+        return lo, hi
+    root = -((xa * cb - xb * ca) * inv_area) / slope
+    if slope > 0.0:
+        return max(lo, root - 1.0), hi
+    return lo, min(hi, root + 1.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
           sample_off, g_tri, g_b1, g_b2, g_key):
-    """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi]."""
+    """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
+
+    Each sample is tested with the edge functions, whatever the order: a sample position's
+    terms that do not change along a row are computed once per row (the same numbers), and a
+    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``)."""
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     if area == 0.0:
         return
     inv_area = 1.0 / area
     S = sample_off.shape[0]
-    for j in range(j_lo, j_hi + 1):
-        for i in range(i_lo, i_hi + 1):
-            for s in range(S):
-                px = i + sample_off[s, 0]
-                py = j + sample_off[s, 1]
+    wide = i_hi - i_lo + 1 >= SPAN_WIDTH
+    for s in range(S):
+        ox = sample_off[s, 0]
+        oy = sample_off[s, 1]
+        for j in range(j_lo, j_hi + 1):
+            py = j + oy
+            c0 = y0 - py
+            c1 = y1 - py
+            c2 = y2 - py
+            ia = i_lo
+            ib = i_hi
+            if wide:
+                # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
+                # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far
+                # below 1e-15 of the products' sizes (a few float64 ulps).
+                err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
+                lo = i_lo + ox
+                hi = i_hi + ox
+                lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
+                lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
+                lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
+                if not (lo <= hi):
+                    continue
+                ia = max(i_lo, int(math.floor(lo - ox)))
+                ib = min(i_hi, int(math.ceil(hi - ox)))
+            for i in range(ia, ib + 1):
+                px = i + ox
                 # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
-                l0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv_area
-                l1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv_area
+                l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
+                l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
                 l2 = 1.0 - l0 - l1
                 if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
                     continue
@@ -238,10 +284,10 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                     b2 = l2 * w2 / key
                 if piece >= 0:
                     # Back to the original triangle's barycentrics.
-                    c1 = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
-                    c2 = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
-                    b1 = c1
-                    b2 = c2
+                    c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
+                    c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
+                    b1 = c1p
+                    b2 = c2p
                 g_b1[j, i, s] = b1
                 g_b2[j, i, s] = b2
 
