@@ -167,7 +167,9 @@ def _around_thresholds(method, width=1500):
     band = (t.view(np.int32).astype(np.int64)[:, None] + np.arange(-width, width + 1)[None, :]).ravel()
     band = band[band >= 0].astype(np.int32).view(np.float32)
     spread = (10.0 ** np.random.default_rng(0).uniform(-9, 3, 300000)).astype(np.float32)
-    special = np.array([0.0, 1.0, 2.0, np.finfo(np.float32).max, np.finfo(np.float32).tiny, 1e-45], np.float32)
+    # -0.0 has its sign bit set: as a bit pattern it is no small float, and must still encode to 0.
+    special = np.array([0.0, -0.0, -1.0, 1.0, 2.0, np.finfo(np.float32).max, np.finfo(np.float32).tiny, 1e-45],
+                       np.float32)
     values = np.concatenate([band, spread, special])
     return values[: len(values) // 3 * 3].reshape(1, -1, 3)
 
@@ -635,3 +637,45 @@ def test_a_malformed_message_is_answered_and_the_queue_stays_bounded():
     assert len(client.texts) == S.MAX_QUEUED_TEXTS
     srv._message(client, '{"type": "hello"}')
     assert srv.engine.got == [{"type": "hello"}]
+
+
+def test_a_view_or_format_change_shows_the_rendered_images_again_without_a_render():
+    class Counting(pm.Renderer):
+        renders = 0
+
+        def render(self, *args, **kwargs):
+            Counting.renders += 1
+            return super().render(*args, **kwargs)
+
+    rec = Recorder()
+    e = Engine(small_scene(), rec, renderer_factory=Counting)
+    e.start()
+    try:
+        rec.wait(lambda: len(rec.frames()) >= 1)
+
+        def step(msg, seq, sides):
+            e.submit(dict(msg, seq=seq))
+            rec.wait(lambda: {h["side"] for h, _ in rec.frames() if h["seq"] == seq} >= sides)
+            return Counting.renders
+
+        assert Counting.renders == 1
+        assert step({"type": "compare", "path": "render.reflection", "a": "classic", "b": "normalized"},
+                    1, {"a", "b"}) == 3
+        assert step({"type": "view", "mode": "difference"}, 2, {"d"}) == 3
+        assert step({"type": "view", "mode": "image"}, 3, {"a", "b"}) == 3
+        assert step({"type": "format", "format": "png"}, 4, {"a", "b"}) == 3
+        # The false-colour view needs the illuminance AOV: one frame per side, with the AOV.
+        assert step({"type": "view", "mode": "falsecolor"}, 5, {"a", "b"}) == 5
+        assert step({"type": "view", "mode": "falsecolor", "scale": "log"}, 6, {"a", "b"}) == 5
+        assert step({"type": "view", "mode": "image"}, 7, {"a", "b"}) == 5
+        assert step({"type": "compare", "path": None}, 8, {"a"}) == 5
+        # What the re-shown frames hold is what a render shows.
+        header, pixels = [f for f in rec.frames() if f[0]["seq"] == 8][-1]
+        assert header["format"] == "png"
+        from PIL import Image as PILImage
+        import io
+        shown = np.asarray(PILImage.open(io.BytesIO(pixels)))
+        assert (shown == pm.Renderer(small_scene(), reflection="classic").render().to_uint8()).all()
+        assert not rec.texts("error")
+    finally:
+        e.stop()

@@ -6,7 +6,8 @@ function f of one float32 value y, so the 8-bit value is the number of threshold
 t_k is the smallest float32 with f(t_k) ≥ k (k = 1..255). The thresholds are found once per tone
 map by bisection over float32 bit patterns, evaluating ``to_srgb8`` itself, and laid out as a
 table over the high bits of y: a frame then costs a multiply and two table reads per channel in
-a parallel numba kernel, writing the RGBA rows the page draws. The result is the same bytes as
+a serial nogil numba kernel, run on row chunks by the render's own thread pool, writing the RGBA
+rows the page draws. The result is the same bytes as
 ``to_srgb8``, not an approximation of them: the tests compare both on every threshold and a band
 of neighbours around it. Only ``clamp`` (the default) takes this path; see ``EXACT``.
 """
@@ -17,7 +18,6 @@ import functools
 
 import numba
 import numpy as np
-from numba import prange
 
 from ..color import TONEMAPS, to_srgb8
 
@@ -72,21 +72,29 @@ def bucket_table(method: str):
     return base.astype(np.uint8), nxt
 
 
-@numba.njit(cache=True, parallel=True)
-def _encode(rgb, scale, base, nxt, out):
+@numba.njit(cache=True, nogil=True)
+def _encode_rows(chunk, n_chunks, rgb, scale, base, nxt, out):
+    # Rows [j0, j1) of the frame: a serial nogil kernel, run on the render's thread pool (the
+    # pool is idle between frames), so no second set of threads competes with it for the cores.
     h, w = rgb.shape[0], rgb.shape[1]
+    j0, j1 = chunk * h // n_chunks, (chunk + 1) * h // n_chunks
     channels = out.shape[2]
     last = base.shape[0] - 1
-    for j in prange(h):
-        cell = np.empty(1, dtype=np.float32)  # to read a float32's bits
-        bits = cell.view(np.int32)
+    y = np.empty(3 * w, dtype=np.float32)
+    bits = y.view(np.int32)  # the same memory: a float32's bits
+    zero = np.float32(0.0)
+    for j in range(j0, j1):
         for i in range(w):
             for c in range(3):
-                # float32 times float32, as numpy computes a float32 array times a Python float.
-                y = max(rgb[j, i, c] * scale, np.float32(0.0))
-                cell[0] = y
-                b = min(np.int64(bits[0]) >> 14, last)
-                out[j, i, c] = base[b] + (1 if y >= nxt[b] else 0)
+                # float32 times float32, as numpy computes a float32 array times a Python float;
+                # "not > 0" also sends NaN and -0.0 (sign bit set) to +0.0, as to_srgb8 does.
+                v = rgb[j, i, c] * scale
+                y[3 * i + c] = v if v > zero else zero
+        for i in range(w):
+            for c in range(3):
+                k = 3 * i + c
+                b = min(np.int64(bits[k]) >> SHIFT, last)
+                out[j, i, c] = base[b] + (1 if y[k] >= nxt[b] else 0)
             if channels == 4:
                 out[j, i, 3] = 255
 
@@ -119,5 +127,9 @@ def _run(rgb, method, exposure, out):
         if out.shape[2] == 4:
             out[..., 3] = 255
         return
+    from ..raster.parallel import run_chunks
+    from ..session import thread_count
     base, nxt = bucket_table(method)
-    _encode(rgb, _scale(exposure), base, nxt, out)
+    # Small frames (tests, thumbnails) are not worth a hand-off to the pool.
+    threads = thread_count(None) if rgb.shape[0] >= 64 else 1
+    run_chunks(_encode_rows, threads, threads, rgb, _scale(exposure), base, nxt, out)

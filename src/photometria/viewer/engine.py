@@ -108,6 +108,7 @@ class Engine:
         self._last_frames = {}       # side -> packed frame, for pages that connect later
         self._timings = {}           # side -> (seconds, spp) of its last render
         self._halted = False         # a frame failed: wait for new input
+        self._redisplay = False      # show the images again (another view or format), no render
         self._applied_seq = 0
         self._frame_id = 0
         self._notes_sent = set()
@@ -226,6 +227,7 @@ class Engine:
                 # Render nothing more until the page sends something new: the same failure again
                 # and again would only flood it.
                 self._stale.clear()
+                self._redisplay = False
                 self._halted = True
 
     def _report(self, e: Exception):
@@ -236,7 +238,7 @@ class Engine:
             self.publish({"type": "error", "message": f"internal error: {type(e).__name__}: {e}", "path": None})
 
     def _work_left(self) -> bool:
-        if self._stale:
+        if self._stale or self._redisplay:
             return True
         return any(self._progressive(s) for s in self.sides)
 
@@ -302,7 +304,7 @@ class Engine:
             self._applied_seq = max(self._applied_seq, job.seq)
         if job.format is not None:
             self.format = job.format
-            self._stale |= set(self.sides)
+            self._redisplay = True  # the same images, encoded again: no render
         if job.reset:
             scene, preset = self._initial
             self._load(scene, preset)
@@ -316,7 +318,7 @@ class Engine:
                 self._last_frames.pop("b", None)
                 if self.view["mode"] == "difference":
                     self.view = dict(self.view, mode="image")
-                self._stale.add("a")
+                self._redisplay = True  # the left side's image is the scene's: shown again, not rendered
             else:
                 try:
                     self._compare_on(*job.compare[1:])
@@ -330,12 +332,29 @@ class Engine:
             else:
                 self.view = job.view
             self.publish({"type": "view", "view": self.view})
-            self._stale |= set(self.sides)
+            # A view shows the images already rendered in another way; only the false-colour view
+            # of a raster side without its illuminance AOV needs a frame (the AOV comes with it).
+            for side in self.sides:
+                image, lux = self._images.get(side, (None, None))
+                if image is None or (self.view["mode"] == "falsecolor" and lux is None
+                                     and self.sides[side].settings.renderer == "raster"):
+                    self._stale.add(side)
+            self._redisplay = True
         changed = {}
         if job.values:
             changed.update(self._apply_values(job.values))
         if job.orbit != [0.0, 0.0] or job.zoom != 1.0:
-            changed.update(self._move_camera(job.orbit, job.zoom))
+            moved = self._move_camera(job.orbit, job.zoom)
+            if not job.values:
+                # Only the camera moved (a drag, every frame of it): its new values, without
+                # listing every parameter of the scene again.
+                from ..scene.paths import plain
+                cam = self.sides["a"].scene.camera
+                values = {k: plain(getattr(cam, k.split(".", 1)[1])) for k in moved}
+                self._paths.update(values)
+                self.publish(jsonable({"type": "values", "values": values}))
+                moved = {}
+            changed.update(moved)
         if changed:
             current = self._all_paths()
             if {k for k in current if settable(k)} != set(self._paths):
@@ -402,6 +421,9 @@ class Engine:
                 self._images[side] = self._render_side(side, r, mode)
                 rendered.append(side)
             self._stale.discard(side)
+        if self._redisplay:
+            self._redisplay = False
+            rendered = [s for s in SIDES if s in self.sides and s in self._images]
         if not rendered:
             return
         if mode == "difference" and "b" in self.sides:
