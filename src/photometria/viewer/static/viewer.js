@@ -50,26 +50,40 @@
   }
 
   // ---- frames -----------------------------------------------------------------------------
+  // A frame is kept as it came (raw RGBA as an ImageData over the message's own bytes, JPEG/PNG
+  // as a decoded ImageBitmap) and put on the canvas only in the next animation frame: frames that
+  // arrive faster than the screen refreshes cost no drawing, and a frame is copied once, into the
+  // canvas, not through a canvas of its own first.
+  const decoder = new TextDecoder();
   function onFrame(buf) {
     const dv = new DataView(buf);
     const n = dv.getUint32(0);
-    const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+    const header = JSON.parse(decoder.decode(new Uint8Array(buf, 4, n)));
     const body = new Uint8Array(buf, 4 + n);
     stats.frames++;
     const side = header.side;
-    const done = (source) => {
-      let off = state.sides[side] && state.sides[side].canvas;
-      if (!off) off = document.createElement("canvas");
-      if (off.width !== header.w || off.height !== header.h) { off.width = header.w; off.height = header.h; }
-      const octx = off.getContext("2d");
-      if (source instanceof ImageData) octx.putImageData(source, 0, 0); else octx.drawImage(source, 0, 0);
-      state.sides[side] = { canvas: off, header };
+    const keep = (image) => {
+      const old = state.sides[side];
+      if (old && old.header.frame > header.frame) { if (image.close) image.close(); return; }  // decoded late
+      if (old && old.image.close && old.image !== image) old.image.close();
+      state.sides[side] = { image, header };
       scheduleDraw();
     };
     if (header.format === "rgba") {
-      done(new ImageData(new Uint8ClampedArray(body.buffer, body.byteOffset, header.w * header.h * 4), header.w, header.h));
+      keep(new ImageData(new Uint8ClampedArray(body.buffer, body.byteOffset, header.w * header.h * 4), header.w, header.h));
     } else {
-      createImageBitmap(new Blob([body], { type: header.format === "jpeg" ? "image/jpeg" : "image/png" })).then(done);
+      createImageBitmap(new Blob([body], { type: header.format === "jpeg" ? "image/jpeg" : "image/png" })).then(keep);
+    }
+  }
+
+  // The columns [x, w) of a side's image onto the canvas.
+  function paint(s, x, w, h) {
+    if (s.image instanceof ImageData) {
+      if (x === 0) ctx.putImageData(s.image, 0, 0); else ctx.putImageData(s.image, 0, 0, x, 0, w - x, h);
+    } else if (x === 0) {
+      ctx.drawImage(s.image, 0, 0);
+    } else {
+      ctx.drawImage(s.image, x, 0, w - x, h, x, 0, w - x, h);
     }
   }
 
@@ -90,12 +104,12 @@
       // A small image is shown at least 640 pixels wide (each pixel a block), a large one fits the page.
       canvas.style.width = `${Math.max(w, 640)}px`;
     }
-    ctx.drawImage(a.canvas, 0, 0);
+    paint(a, 0, w, h);
     let shown = [a.header];
     const b = state.sides.b;
     if (state.compare && !diff && b && b.header.w === w && b.header.h === h) {
       const x = Math.round(state.divider * w);
-      ctx.drawImage(b.canvas, x, 0, w - x, h, x, 0, w - x, h);
+      if (x < w) paint(b, x, w, h);
       shown.push(b.header);
     }
     // The delay of this frame: from the newest input it shows to now, the animation frame that
