@@ -329,6 +329,32 @@ def test_a_light_can_change_type():
         scene.with_values({"lights.0.type": "area"})
 
 
+def test_an_object_can_change_shape_keeping_the_size_keys_both_have():
+    scene = pm.Scene(objects=(pm.Object(shape="sphere", params={"radius": 0.6, "segments": 12}),))
+    cylinder = scene.with_values({"objects.0.shape": "cylinder"}).objects[0]
+    assert cylinder.shape == "cylinder" and cylinder.params == {"radius": 0.6, "height": 1.0, "segments": 12}
+    cube = scene.with_values({"objects.0.shape": "cube"}).objects[0]
+    assert cube.params == {"size": 1.0}
+    # Back to a sphere: the radius the cube never had is the sphere's default again.
+    assert scene.with_values({"objects.0.shape": "cube"}).with_values(
+        {"objects.0.shape": "sphere"}).objects[0].params == {"radius": 1.0, "segments": 64}
+    with pytest.raises(PhotometriaError, match="unknown shape 'blob'"):
+        scene.with_values({"objects.0.shape": "blob"})
+
+
+def test_an_area_light_can_change_shape_and_a_polygon_starts_as_the_rectangle():
+    rect = pm.AreaLight(shape="rectangle", center=(0.5, 2.0, 0.5), u=(1.0, 0.0, 0.0), v=(0.0, 0.0, 2.0),
+                        intensity=3.0)
+    scene = pm.Scene(lights=(rect,))
+    poly = scene.with_values({"lights.0.shape": "polygon"}).lights[0]
+    # The corners center ± u/2 ± v/2, counter-clockwise about u × v = (0, −2, 0): the same emitter.
+    assert poly.shape == "polygon" and np.allclose(poly.vertices, [(0, 2, -0.5), (1, 2, -0.5), (1, 2, 1.5), (0, 2, 1.5)])
+    e1, e2 = np.subtract(poly.vertices[1], poly.vertices[0]), np.subtract(poly.vertices[2], poly.vertices[1])
+    assert np.cross(e1, e2) @ np.cross(rect.u, rect.v) > 0
+    back = scene.with_values({"lights.0.shape": "polygon"}).with_values({"lights.0.shape": "disk"}).lights[0]
+    assert back.shape == "disk" and back.vertices is None
+
+
 @pytest.mark.parametrize("path, value, message", [
     ("materials.m.pp", 3, 'did you mean "p"'),
     ("materials.jad.p", 3, "unknown material 'jad'"),

@@ -149,6 +149,16 @@ def _set_light(light, key: str, value, path: str):
     names = ("type",) + _fields(type(light))
     if key not in names:
         raise _unknown(f"key of a {kind} light", key, names, path)
+    if key == "shape" and isinstance(light, AreaLight) and isinstance(value, str) and value != light.shape:
+        # The same emitter in another outline: a polygon starts as the rectangle's corners
+        # (center ± u/2 ± v/2, counter-clockwise about u × v, docs/lights/area.md); a rectangle
+        # or a disk drops the polygon's vertices.
+        if value == "polygon" and light.vertices is None:
+            c, u, v = (np.asarray(x, dtype=np.float64) for x in (light.center, light.u, light.v))
+            corners = [c + (su * u + sv * v) / 2 for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            return _replace(light, key, value, path, vertices=[[float(x) for x in p] for p in corners])
+        if value != "polygon" and light.vertices is not None:
+            return _replace(light, key, value, path, vertices=None)
     return _replace(light, key, value, path)
 
 
@@ -169,6 +179,11 @@ def _set_object(obj: Object, key: str, rest: list, value, path: str) -> Object:
         raise _unknown("object key", ".".join([key] + rest), allowed, path)
     if key == "material" and isinstance(value, dict):
         value = _replace(Material, key, value, path)
+    if key == "shape" and obj.shape is not None and value in SHAPE_PARAMS:
+        # As a light changing type keeps the keys both types have: a sphere's radius stays the
+        # cylinder's radius, the other size keys take the new shape's defaults.
+        kept = {k: v for k, v in obj.params.items() if k in SHAPE_PARAMS[value]}
+        return _replace(obj, key, value, path, params=kept)
     return _replace(obj, key, value, path)
 
 
