@@ -338,6 +338,9 @@ def test_an_object_can_change_shape_keeping_the_size_keys_both_have():
     # Back to a sphere: the radius the cube never had is the sphere's default again.
     assert scene.with_values({"objects.0.shape": "cube"}).with_values(
         {"objects.0.shape": "sphere"}).objects[0].params == {"radius": 1.0, "segments": 64}
+    # A plane's one segment is too few for a cylinder: it gets the cylinder's default.
+    plane = pm.Scene(objects=(pm.Object(shape="plane", params={"size": 2.0, "segments": 1}),))
+    assert plane.with_values({"objects.0.shape": "cylinder"}).objects[0].params["segments"] == 64
     with pytest.raises(PhotometriaError, match="unknown shape 'blob'"):
         scene.with_values({"objects.0.shape": "blob"})
 

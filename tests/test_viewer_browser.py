@@ -376,3 +376,37 @@ def test_png_and_jpeg_frames_are_decoded_too(fresh):
     finally:
         fresh.select_option("#format", "rgba")
         wait_seq(fresh, current_seq(fresh))
+
+
+def test_every_menu_choice_and_every_kind_of_slider_renders_without_an_error(fresh):
+    """A user tries every entry of every menu (light type, shape, model, shading, renderer, ...)
+    and drags one slider of each kind: each gives a frame and no error message."""
+    menus = fresh.eval_on_selector_all("[data-param] select", "els => els.map(e => e.closest('[data-param]').dataset.param)")
+    assert {"lights.0.type", "objects.0.shape", "objects.1.shape", "materials.shiny.model", "render.shading",
+            "render.renderer", "camera.projection"} <= set(menus)
+    tried = 0
+
+    def settled():
+        seq = current_seq(fresh)
+        fresh.wait_for_function(f"Number(document.getElementById('view').dataset.seq) >= {seq}"
+                                " || document.getElementById('message').textContent", timeout=TIMEOUT)
+        return fresh.text_content("#message")
+
+    for path in menus:
+        sel = f'[data-param="{path}"] select'
+        options = fresh.eval_on_selector(sel, "s => [...s.options].map(o => o.value)")
+        for value in options[1:] + options[:1]:  # every other entry, then back to the first
+            if fresh.locator(sel).count() == 0:
+                break  # the controls were rebuilt (a new shape has other keys): next menu
+            fresh.evaluate("""([sel, v]) => { const s = document.querySelector(sel); s.value = v;
+                s.dispatchEvent(new Event('change')); }""", [sel, value])
+            assert not settled(), (path, value)
+            tried += 1
+        seq = send(fresh, {"type": "reset"})
+        wait_seq(fresh, seq)
+    for path in ("materials.shiny.p", "lights.0.position", "materials.shiny.kd"):  # log, vector, colour
+        fresh.evaluate("""(p) => { const r = document.querySelector(`[data-param="${p}"] input[type=range]`);
+            r.value = String((Number(r.value) + 137) % 1000); r.dispatchEvent(new Event('input')); }""", path)
+        assert not settled(), path
+        tried += 1
+    assert tried > 30

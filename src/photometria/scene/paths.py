@@ -29,7 +29,7 @@ from ..errors import PhotometriaError, did_you_mean
 from .camera import Camera
 from .lights import LIGHT_TYPES, AmbientLight, AreaLight
 from .material import Material
-from .objects import SHAPE_PARAMS, Object
+from .objects import MIN_SEGMENTS, SHAPE_PARAMS, Object
 from .settings import RenderSettings
 
 __all__ = ["parse_value", "parse_assignment", "apply_values", "parameter_paths", "plain", "split_path", "set_values", "set_error", "TABLES"]
@@ -181,8 +181,10 @@ def _set_object(obj: Object, key: str, rest: list, value, path: str) -> Object:
         value = _replace(Material, key, value, path)
     if key == "shape" and obj.shape is not None and value in SHAPE_PARAMS:
         # As a light changing type keeps the keys both types have: a sphere's radius stays the
-        # cylinder's radius, the other size keys take the new shape's defaults.
-        kept = {k: v for k, v in obj.params.items() if k in SHAPE_PARAMS[value]}
+        # cylinder's radius, the other size keys take the new shape's defaults (and so do a
+        # plane's segments, too few for a round shape).
+        kept = {k: v for k, v in obj.params.items() if k in SHAPE_PARAMS[value]
+                and not (k == "segments" and v < MIN_SEGMENTS.get(value, 1))}
         return _replace(obj, key, value, path, params=kept)
     return _replace(obj, key, value, path)
 
