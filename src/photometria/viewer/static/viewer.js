@@ -13,7 +13,7 @@
   const state = {
     ws: null, seq: 0, inputTimes: new Map(), compare: null, view: { mode: "image" }, divider: 0.5,
     sides: {}, dirty: false, controls: new Map(), dragging: null, width: 640, height: 480, pick: null,
-    legend: null,
+    legend: null, statsShown: -1e9,
   };
   // What tests and the bench read: frames drawn, and per frame the delay from the input it shows.
   const stats = { frames: 0, drawn: 0, latencies: [], lastSeq: 0, lastFrame: null, times: [], headers: [] };
@@ -40,7 +40,7 @@
   function onText(msg) {
     switch (msg.type) {
       case "scene": buildScene(msg); break;
-      case "values": for (const [p, v] of Object.entries(msg.values)) updateControl(p, v); refreshPick(); break;
+      case "values": showValues(msg.values); break;
       case "error": showMessage(msg.message, msg.path); break;
       case "note": $("note").textContent = msg.message; break;
       case "status": setStatus(msg.text); break;
@@ -132,8 +132,24 @@
     canvas.dataset.seq = String(seq);
     if (shown.length === 2 || diff) canvas.dataset.compare = "1"; else delete canvas.dataset.compare;
     if (state.status !== "ready") { setStatus(""); state.status = "ready"; }
-    showStats(shown);
+    if (now - state.statsShown > 250 || shown.some((s) => s.renderer === "path")) { state.statsShown = now; showStats(shown); }
     showLegend(shown.map((s) => s.legend).find((l) => l) || null);
+  }
+
+  // New values for the controls (a drag moves the camera every frame): shown at most every
+  // 100 ms, the newest of each path, so that the controls' repainting stays out of the way of
+  // the frames; the image is what shows the change at once.
+  const pendingValues = new Map();
+  let valuesTimer = null;
+  function showValues(values) {
+    for (const [p, v] of Object.entries(values)) pendingValues.set(p, v);
+    if (valuesTimer !== null) return;
+    valuesTimer = setTimeout(() => {
+      valuesTimer = null;
+      for (const [p, v] of pendingValues) updateControl(p, v);
+      pendingValues.clear();
+      refreshPick();
+    }, 100);
   }
 
   function showStats(shown) {
@@ -159,8 +175,13 @@
     return String(x);
   }
 
+  let legendShown = null;
   function showLegend(legend) {
     const box = $("legend");
+    // The same scale as the frame before (every frame of a drag): nothing to redraw.
+    const key = legend ? JSON.stringify(legend) : null;
+    if (key === legendShown) return;
+    legendShown = key;
     if (!legend) { box.hidden = true; return; }
     box.hidden = false;
     const stops = legend.stops.map(([s, c]) => `rgb(${c[0]},${c[1]},${c[2]}) ${(100 * s).toFixed(1)}%`).join(", ");
