@@ -40,3 +40,4 @@ nav:
   - Figures: figures.md
   - Images and tone maps: images.md
   - Bad input and errors: errors.md
+  - Compiled kernels: compilation.md

@@ -43,8 +43,15 @@ import photometria
 from photometria.demo import demo_scene
 render = photometria.render  # the function, kept before any render can rebind the attribute
 t1 = time.perf_counter()
-scene = demo_scene()
 overrides = json.loads(sys.argv[1])
+feature = sys.argv[2] if len(sys.argv) > 2 else "demo"
+if feature == "area":  # the demo under a rectangle, a disk, a polygon and an emissive sphere
+    from photometria.warmup import area_scene
+    scene = area_scene()
+else:
+    scene = demo_scene()
+if feature == "path":
+    overrides = dict(overrides, renderer="path", spp=16)
 t2 = time.perf_counter()
 
 def timed():
@@ -62,19 +69,29 @@ def timed():
 first, first_stages, img = timed()
 second, second_stages, _ = timed()
 import numba
-print(json.dumps({"import": t1 - t0, "scene": t2 - t1, "first": first, "first_stages": first_stages,
+from photometria import kernel_cache
+print(json.dumps({"feature": feature, "prebuilt": str(kernel_cache.prebuilt_dir()), "import": t1 - t0, "scene": t2 - t1, "first": first, "first_stages": first_stages,
                   "second": second, "second_stages": second_stages, "size": [img.width, img.height],
                   "numba": numba.__version__, "threads": numba.get_num_threads(),
                   "cache_dir": numba.config.CACHE_DIR}))
 """
 
 
-def run_child(cache_dir, overrides):
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+def run_child(cache_dir, overrides, python=sys.executable, feature="demo", prebuilt=False, cwd=None):
+    """One fresh process. ``cache_dir``: its NUMBA_CACHE_DIR (None: numba's default places);
+    ``prebuilt``: whether an installed wheel's prebuilt kernels may be used."""
+    env = dict(os.environ)
+    env.pop("NUMBA_CACHE_DIR", None)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    if not prebuilt:
+        env["PHOTOMETRIA_PREBUILT_KERNELS"] = "0"
+    else:
+        env.pop("PHOTOMETRIA_PREBUILT_KERNELS", None)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-c", CHILD, json.dumps(overrides)], env=env,
-                          capture_output=True, text=True)
+    proc = subprocess.run([python, "-c", CHILD, json.dumps(overrides), feature], env=env,
+                          capture_output=True, text=True, cwd=cwd)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -97,6 +114,103 @@ def cache_size(path):
     return n, size
 
 
+def _tree(ref, dest):
+    """The repository's working tree (``ref`` None, without ignored files such as .venv/ and
+    build/) or the commit ``ref``, copied into ``dest``."""
+    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
+                          check=True, cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip()
+    os.makedirs(dest)
+    if ref is not None:
+        archive = subprocess.run(["git", "archive", ref], capture_output=True, check=True, cwd=root).stdout
+        subprocess.run(["tar", "-x", "-C", dest], input=archive, check=True)
+        return dest
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+                           capture_output=True, check=True, cwd=root).stdout.decode().split("\0")
+    for f in filter(None, files):
+        if os.path.isfile(os.path.join(root, f)):
+            os.makedirs(os.path.dirname(os.path.join(dest, f)), exist_ok=True)
+            shutil.copy2(os.path.join(root, f), os.path.join(dest, f))
+    return dest
+
+
+def _timed(cmd, cwd, env=None):
+    """(wall s, CPU s of the process and its children, completed process)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, shell=isinstance(cmd, str))
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise SystemExit(f"{cmd} failed:\n{(proc.stdout + proc.stderr)[-4000:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), proc
+
+
+def fresh_install(label, ref, work, overrides):
+    """The README's install command in a new virtual environment, then its render command, then
+    the first demo, area-light and path-traced renders (each a new process), with the installed
+    package's kernel cache and, for comparison, with an empty one."""
+    tree = _tree(ref, os.path.join(work, label))
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "NUMBA_CACHE_DIR", "PYTHONPATH")}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep) if "/.venv/" not in p + "/")
+    venv = os.path.join(tree, ".venv")
+    row = {"label": label, "ref": ref or "working tree"}
+    row["install"], row["install_cpu"], _ = _timed(
+        "python3 -m venv .venv && . .venv/bin/activate && pip install -q .", tree, env)
+    run_env = dict(env, PATH=os.path.join(venv, "bin") + os.pathsep + env["PATH"])
+    row["readme_render"], row["readme_render_cpu"], _ = _timed(
+        [os.path.join(venv, "bin", "photometria"), "render", "-o", os.path.join(work, f"{label}-demo.png")],
+        work, run_env)
+    python = os.path.join(venv, "bin", "python")
+    for feature in ("demo", "area", "path"):
+        # numba's default places (for a tree without a prebuilt cache: __pycache__ in the
+        # installed package, which the README's render has just filled for the demo's kernels)
+        row[f"after_install_{feature}"] = run_child(None, overrides, python, feature, prebuilt=True, cwd=work)
+    for feature in ("demo", "area", "path"):
+        cold = tempfile.mkdtemp(prefix="photometria-numba-cold-", dir=work)
+        row[f"cold_{feature}"] = run_child(cold, overrides, python, feature, prebuilt=False, cwd=work)
+    return row
+
+
+def main_fresh_install(args, overrides):
+    work = tempfile.mkdtemp(prefix="photometria-fresh-install-")
+    rows = []
+    try:
+        if args.baseline:
+            rows.append(fresh_install("baseline", args.baseline, work, overrides))
+        rows.append(fresh_install("tree", None, work, overrides))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f"# fresh installs (the README's `pip install .` in a new venv), numba {rows[-1]['cold_demo']['numba']}, "
+          f"{rows[-1]['cold_demo']['threads']} thread(s); load average at the end {os.getloadavg()[0]:.1f}")
+    print()
+    print("| s (CPU s) | " + " | ".join(f"{r['label']} ({r['ref']})" for r in rows) + " |")
+    print("| --- |" + " ---: |" * len(rows))
+
+    def cell(r, key):
+        v = r[key]
+        return f"{v['process']:.2f} ({v['process_cpu']:.2f})" if isinstance(v, dict) else f"{v:.1f} ({r[key + '_cpu']:.1f})"
+
+    for key, name in (("install", "`pip install .`"),
+                      ("readme_render", "then `photometria render -o demo.png`, whole process"),
+                      ("after_install_demo", "then the demo, first render, whole process"),
+                      ("after_install_area", "then the demo + area lights, whole process"),
+                      ("after_install_path", "then the demo path-traced (16 spp), whole process"),
+                      ("cold_demo", "empty numba cache: the demo"),
+                      ("cold_area", "empty numba cache: area lights"),
+                      ("cold_path", "empty numba cache: the path tracer")):
+        print(f"| {name} | " + " | ".join(cell(r, key) for r in rows) + " |")
+    print()
+    print("first render() minus second render() in the same process (compiling or loading kernels), s:")
+    print("| | " + " | ".join(r["label"] for r in rows) + " |")
+    print("| --- |" + " ---: |" * len(rows))
+    for key in ("after_install_demo", "after_install_area", "after_install_path", "cold_demo", "cold_area",
+                "cold_path"):
+        print(f"| {key} | " + " | ".join(f"{r[key]['first'] - r[key]['second']:.2f}" for r in rows) + " |")
+    if args.json_out:
+        with open(args.json_out, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="Time the first render of the demo scene in fresh processes.")
     ap.add_argument("--warm", type=int, default=2, help="warm-cache processes after the cold one (median)")
@@ -104,8 +218,15 @@ def main(argv=None):
     ap.add_argument("--height", type=int, help="override the demo's height")
     ap.add_argument("--keep-cache", action="store_true", help="leave the cache folder in place (its path is printed)")
     ap.add_argument("--json-out", metavar="FILE", help="write the results as JSON")
+    ap.add_argument("--fresh-install", action="store_true",
+                    help="install the working tree as the README says into a new venv and time that and the "
+                         "first renders after it (demo, area lights, path tracer), against an empty cache too")
+    ap.add_argument("--baseline", metavar="REF",
+                    help="with --fresh-install: do the same for commit REF first (e.g. main), for a same-run comparison")
     args = ap.parse_args(argv)
     overrides = {k: v for k, v in (("width", args.width), ("height", args.height)) if v is not None}
+    if args.fresh_install:
+        return main_fresh_install(args, overrides)
 
     cache = tempfile.mkdtemp(prefix="photometria-numba-cache-")
     try:

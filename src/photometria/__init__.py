@@ -9,6 +9,10 @@ rendering equation (1986).
 
 __version__ = "0.1.0"
 
+from . import kernel_cache as _kernel_cache
+
+_kernel_cache.install()  # before any kernel module: a wheel's prebuilt kernels (docs/compilation.md)
+
 from .errors import PhotometriaError, PhotometriaWarning
 from .scene import (AmbientLight, AreaLight, Camera, DirectionalLight, Material, Object, PointLight,
                     RenderSettings, Scene, SpotLight)
