@@ -69,6 +69,75 @@ def _textured_scene():
     return _with(scene, objects=scene.objects + (quad, tetra))
 
 
+def _gltf_scene(folder):
+    """A glTF file written to ``folder`` and read back: its arrays come from the file's buffers
+    (read-only views, another argument type for numba than arrays built in Python). A textured
+    quad with normals and uvs, a triangle without normals, a camera and a point light."""
+    import base64
+    import io
+    import json
+    from pathlib import Path
+
+    from . import load_scene
+    quad_p = np.array([[-1, 0, 1], [1, 0, 1], [1, 0, -1], [-1, 0, -1]], np.float32)
+    quad_n = np.tile(np.array([0, 1, 0], np.float32), (4, 1))
+    quad_uv = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32)
+    quad_i = np.array([0, 1, 2, 0, 2, 3], np.uint16)
+    tri_p = np.array([[-0.5, 0.2, 0], [0.5, 0.2, 0], [0, 0.9, 0]], np.float32)
+    tri_i = np.array([0, 1, 2], np.uint32)
+    blobs, views, accessors = [], [], []
+    for arr, kind in ((quad_p, "VEC3"), (quad_n, "VEC3"), (quad_uv, "VEC2"), (quad_i, "SCALAR"),
+                      (tri_p, "VEC3"), (tri_i, "SCALAR")):
+        offset = sum(len(b) for b in blobs)
+        data = arr.tobytes()
+        blobs.append(data + b"\0" * (-len(data) % 4))
+        views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data)})
+        acc = {"bufferView": len(views) - 1, "count": len(arr), "type": kind,
+               "componentType": {np.float32: 5126, np.uint16: 5123, np.uint32: 5125}[arr.dtype.type]}
+        if kind == "VEC3":
+            acc.update(min=arr.min(axis=0).tolist(), max=arr.max(axis=0).tolist())
+        accessors.append(acc)
+    buffer = b"".join(blobs)
+    material = {"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.6, 0.4, 1.0]}}
+    doc = {
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1, 2, 3]}],
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 30.0}]}},
+        "nodes": [{"mesh": 0}, {"mesh": 1}, {"camera": 0, "translation": [0.0, 1.0, 4.0]},
+                  {"translation": [0.5, 3.0, 2.0], "extensions": {"KHR_lights_punctual": {"light": 0}}}],
+        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3,
+                                    "material": 0}]},
+                   {"primitives": [{"attributes": {"POSITION": 4}, "indices": 5, "material": 1}]}],
+        "materials": [material, {"pbrMetallicRoughness": {"baseColorFactor": [0.3, 0.5, 0.7, 1.0]}}],
+        "buffers": [{"byteLength": len(buffer),
+                     "uri": "data:application/octet-stream;base64," + base64.b64encode(buffer).decode()}],
+        "bufferViews": views, "accessors": accessors,
+    }
+    try:
+        from PIL import Image as PILImage
+        png = io.BytesIO()
+        PILImage.fromarray(np.arange(4 * 4 * 3, dtype=np.uint8).reshape(4, 4, 3) * 5).save(png, format="PNG")
+        doc["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(png.getvalue()).decode()}]
+        doc["samplers"] = [{}]
+        doc["textures"] = [{"source": 0, "sampler": 0}]
+        material["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    except ImportError:  # no Pillow in the build environment: the quad is untextured
+        pass
+    path = Path(folder) / "warmup.gltf"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    return load_scene(path)
+
+
+def _gltf(**overrides):
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="photometria-warmup-") as folder:
+        scene = _gltf_scene(folder)
+        _render(scene, **overrides)
+        _render(scene, shading="gouraud", **overrides)
+        _render(scene, shading="flat", **overrides)
+
+
 def _render(scene, **overrides):
     from . import render
     overrides.setdefault("width", WIDTH)
@@ -109,6 +178,7 @@ def cases():
         ("raster AOVs", lambda: _render(_demo(), aovs=aovs_of("raster"))),
         ("raster textures and computed normals", lambda: _render(_textured_scene(), aovs=aovs_of("raster"))),
         ("session set and pick", lambda: _session(_demo())),
+        ("raster glTF file", lambda: _gltf(aovs=aovs_of("raster"))),
     ]
     for shading in SHADINGS:
         for reflection in REFLECTIONS:
@@ -123,6 +193,7 @@ def cases():
         ("path tracer area lights and AOVs", lambda: _render(area_scene(), renderer="path", spp=2, max_depth=3,
                                                              aovs=aovs_of("path"))),
         ("path tracer textures", lambda: _render(_textured_scene(), renderer="path", spp=2, max_depth=3)),
+        ("path tracer glTF file", lambda: _gltf(renderer="path", spp=2, max_depth=2)),
         ("path tracer session", lambda: _session(_demo(), renderer="path", spp=2, max_depth=2)),
         ("viewer encoder", _viewer_encode),
     ]
