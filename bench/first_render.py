@@ -45,13 +45,21 @@ render = photometria.render  # the function, kept before any render can rebind t
 t1 = time.perf_counter()
 overrides = json.loads(sys.argv[1])
 feature = sys.argv[2] if len(sys.argv) > 2 else "demo"
+scene = demo_scene()
 if feature == "area":  # the demo under a rectangle, a disk, a polygon and an emissive sphere
-    from photometria.warmup import area_scene
-    scene = area_scene()
-else:
-    scene = demo_scene()
+    from dataclasses import replace
+    from photometria import AreaLight, Material, Object
+    scene = replace(scene, lights=scene.lights + (
+        AreaLight(shape="rectangle", center=(0.0, 3.0, 0.5), u=(1.0, 0.0, 0.0), v=(0.0, 0.0, 0.6), intensity=3.0),
+        AreaLight(shape="disk", center=(-1.5, 2.5, 1.0), normal=(0.3, -1.0, 0.0), radius=0.3, intensity=4.0),
+        AreaLight(shape="polygon", vertices=((1.0, 2.8, -0.5), (2.0, 2.8, -0.5), (1.5, 2.8, 0.5)), intensity=2.0)),
+        objects=scene.objects + (Object(shape="sphere", params={"radius": 0.15, "segments": 8}, translate=(0.0, 1.6, 1.2),
+                                        material=Material(kd=0.2, emission=(2.0, 1.8, 1.5))),))
+# Smaller frames for the slower renderers: what is timed here is the compilation, not the frame.
+if feature == "area":
+    overrides = dict({"width": 160, "height": 120, "area_samples": 16}, **overrides)
 if feature == "path":
-    overrides = dict(overrides, renderer="path", spp=16)
+    overrides = dict({"width": 320, "height": 240}, **overrides, renderer="path", spp=4)
 t2 = time.perf_counter()
 
 def timed():
@@ -69,8 +77,12 @@ def timed():
 first, first_stages, img = timed()
 second, second_stages, _ = timed()
 import numba
-from photometria import kernel_cache
-print(json.dumps({"feature": feature, "prebuilt": str(kernel_cache.prebuilt_dir()), "import": t1 - t0, "scene": t2 - t1, "first": first, "first_stages": first_stages,
+try:
+    from photometria.kernel_cache import prebuilt_dir
+    prebuilt = str(prebuilt_dir())
+except ImportError:  # a tree from before the prebuilt cache
+    prebuilt = "None"
+print(json.dumps({"feature": feature, "prebuilt": prebuilt, "import": t1 - t0, "scene": t2 - t1, "first": first, "first_stages": first_stages,
                   "second": second, "second_stages": second_stages, "size": [img.width, img.height],
                   "numba": numba.__version__, "threads": numba.get_num_threads(),
                   "cache_dir": numba.config.CACHE_DIR}))
@@ -193,8 +205,8 @@ def main_fresh_install(args, overrides):
     for key, name in (("install", "`pip install .`"),
                       ("readme_render", "then `photometria render -o demo.png`, whole process"),
                       ("after_install_demo", "then the demo, first render, whole process"),
-                      ("after_install_area", "then the demo + area lights, whole process"),
-                      ("after_install_path", "then the demo path-traced (16 spp), whole process"),
+                      ("after_install_area", "then the demo + area lights (160×120, 16 area samples), whole process"),
+                      ("after_install_path", "then the demo path-traced (320×240, 4 spp), whole process"),
                       ("cold_demo", "empty numba cache: the demo"),
                       ("cold_area", "empty numba cache: area lights"),
                       ("cold_path", "empty numba cache: the path tracer")):
