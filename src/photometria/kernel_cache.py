@@ -91,7 +91,7 @@ def user_dir() -> Path:
     else:
         from numba.misc.appdirs import AppDirs
         base = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
-    from . import __version__
+    from .version import __version__
     tag = hashlib.sha1(str(PACKAGE).encode()).hexdigest()[:12]
     return base / f"photometria-{__version__}-{tag}"
 
