@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .color import luminance
-from .errors import PhotometriaError, warn
+from .errors import PhotometriaError
 from .geometry.build import build_object
-from .geometry.polygon import newell_normal
-from .scene import AreaLight, DirectionalLight, PointLight, Scene, SpotLight
+from .lights import ambient as ambient_light
+from .lights import pack_lights
+from .lights.area import AreaLightBuilder, _AreaMesh
+from .scene import AreaLight, Scene
 from .scene.material import Material
 from .shading import records as R
 from .shading.texture import pack_textures
@@ -87,150 +88,6 @@ def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.
     return row
 
 
-def _unit(v) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64)
-    return a / np.linalg.norm(a)
-
-
-def pack_light(light) -> np.ndarray:
-    row = np.zeros(R.LIGHT_COLS)
-    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
-    if isinstance(light, DirectionalLight):
-        row[R.L_TYPE] = R.LIGHT_DIRECTIONAL
-        row[R.L_DIR:R.L_DIR + 3] = _unit(light.direction)
-        return row
-    if isinstance(light, (PointLight, SpotLight)):
-        row[R.L_TYPE] = R.LIGHT_SPOT if isinstance(light, SpotLight) else R.LIGHT_POINT
-        row[R.L_POS:R.L_POS + 3] = light.position
-        if light.falloff == "inverse-square":
-            row[R.L_FALLOFF] = R.FALLOFF_INVERSE_SQUARE
-        elif light.falloff == "none":
-            row[R.L_FALLOFF] = R.FALLOFF_NONE
-        else:
-            row[R.L_FALLOFF] = R.FALLOFF_POLYNOMIAL
-            row[R.L_KC:R.L_KQ + 1] = light.falloff
-        row[R.L_RANGE] = light.range or 0.0
-        if isinstance(light, SpotLight):
-            row[R.L_DIR:R.L_DIR + 3] = _unit(light.direction)
-            row[R.L_COS_OUTER] = math.cos(math.radians(light.outer_angle))
-            row[R.L_COS_INNER] = math.cos(math.radians(light.inner_angle))
-            # A hard edge also where the two cosines are too close to divide by their difference.
-            hard = light.inner_angle == light.outer_angle or row[R.L_COS_INNER] - row[R.L_COS_OUTER] < 1e-12
-            row[R.L_HARD_EDGE] = 1.0 if hard else 0.0
-            row[R.L_EXPONENT] = light.exponent
-        return row
-    raise TypeError(f"not a punctual light: {light!r}")
-
-
-BLACK = Material(kd=0.0, ka=0.0, ks=0.0, name="(area light)")
-DISK_SEGMENTS = 96
-MANY_EMITTING_TRIANGLES = 256  # the disk's triangles for visibility: a 96-gon with the disk's area
-
-
-class _AreaMesh:
-    """A [[lights]] area light's triangles as a black surface (it emits and blocks, reflects nothing)."""
-
-    def __init__(self, positions, faces, normal, light_index):
-        self.positions = positions
-        self.faces = faces.astype(np.int32)
-        self.normals = np.tile(normal, (positions.shape[0], 1))
-        self.material = BLACK
-        self.shading = None
-        self.light_index = light_index
-
-
-class AreaLightBuilder:
-    """Collects area-light records: [[lights]] area lights and emitting mesh triangles."""
-
-    def __init__(self, warn_many=False):
-        self.warn_many = warn_many
-        self.records, self.vertices, self.tris, self.cdf = [], [], [], []
-        self.n_vertices = 0
-        self.n_tris = 0
-
-    def _record(self, shape, radiance, two_sided, normal, center, area, polygon=None, tris=None,
-                radius=0.0, e1=(0, 0, 0), e2=(0, 0, 0)) -> int:
-        row = np.zeros(R.AREA_COLS)
-        row[R.A_SHAPE] = shape
-        row[R.A_RADIANCE:R.A_RADIANCE + 3] = radiance
-        row[R.A_TWO_SIDED] = 1.0 if two_sided else 0.0
-        row[R.A_NORMAL:R.A_NORMAL + 3] = normal
-        row[R.A_CENTER:R.A_CENTER + 3] = center
-        row[R.A_RADIUS] = radius
-        row[R.A_E1:R.A_E1 + 3] = e1
-        row[R.A_E2:R.A_E2 + 3] = e2
-        row[R.A_AREA] = area
-        row[R.A_POWER] = math.pi * area * luminance(radiance) * (2.0 if two_sided else 1.0)
-        if polygon is not None:
-            row[R.A_VERT_START] = self.n_vertices
-            row[R.A_VERT_COUNT] = len(polygon)
-            self.vertices.append(np.asarray(polygon, dtype=np.float64))
-            self.n_vertices += len(polygon)
-        if tris is not None:
-            areas = 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
-            row[R.A_TRI_START] = self.n_tris
-            row[R.A_TRI_COUNT] = len(tris)
-            self.tris.append(tris)
-            c = np.cumsum(areas) / areas.sum()
-            c[-1] = 1.0
-            self.cdf.append(c)
-            self.n_tris += len(tris)
-        self.records.append(row)
-        return len(self.records) - 1
-
-    def add_light(self, light: AreaLight) -> _AreaMesh:
-        radiance = np.asarray(light.radiance)
-        if light.shape == "disk":
-            n = _unit(light.normal)
-            helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-            e1 = _unit(np.cross(helper, n))
-            e2 = np.cross(n, e1)
-            c = np.asarray(light.center, dtype=np.float64)
-            k = self._record(R.AREA_DISK, radiance, light.two_sided, n, c, math.pi * light.radius ** 2,
-                             radius=light.radius, e1=e1, e2=e2)
-            # Visibility geometry: a regular polygon with the disk's area, fanned from the centre.
-            phi = 2.0 * math.pi / DISK_SEGMENTS
-            rr = light.radius * math.sqrt(phi / math.sin(phi))
-            ang = np.arange(DISK_SEGMENTS) * phi
-            ring = c + rr * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
-            pos = np.vstack([c[None, :], ring])
-            faces = np.array([[0, 1 + j, 1 + (j + 1) % DISK_SEGMENTS] for j in range(DISK_SEGMENTS)])
-            return _AreaMesh(pos, faces, n, k)
-        P, n, faces = light.polygon()
-        twice_area = float(np.linalg.norm(newell_normal(P)))
-        c = P.mean(axis=0)
-        tris = P[faces]
-        k = self._record(R.AREA_POLYGON, radiance, light.two_sided, n, c, 0.5 * twice_area, polygon=P, tris=tris)
-        return _AreaMesh(P, faces, n, k)
-
-    def light_of(self, mesh) -> int:
-        """The area light a part's triangles emit as (−1: none); records it the first time."""
-        if isinstance(mesh, _AreaMesh):
-            return mesh.light_index
-        mat = mesh.material
-        if not mat.is_emitter:
-            return -1
-        m = mesh.faces.shape[0]
-        # One light for the whole part: its triangles are sampled by area, each emits along its
-        # own geometric normal. The raster renderer's exact terms sum over every triangle.
-        if m > MANY_EMITTING_TRIANGLES and self.warn_many:
-            warn(f"an emitting mesh of {m} triangles: the raster renderer's exact area-light terms sum "
-                 "over every one, which is slow (the path renderer is not; fewer segments help)")
-        tris = mesh.positions[mesh.faces]
-        vec = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-        area = 0.5 * float(np.linalg.norm(vec, axis=1).sum())
-        if not (area > 0.0 and math.isfinite(area)):
-            return -1  # too small to have an area in floating point: emits nothing
-        return self._record(R.AREA_MESH, np.asarray(mat.emission), mat.two_sided, np.zeros(3),
-                            tris.reshape(-1, 3).mean(axis=0), area, tris=tris)
-
-    def arrays(self) -> dict:
-        return dict(
-            area_lights=np.ascontiguousarray(np.array(self.records).reshape(-1, R.AREA_COLS)),
-            area_vertices=np.ascontiguousarray(np.concatenate(self.vertices) if self.vertices else np.zeros((0, 3))),
-            area_tris=np.ascontiguousarray(np.concatenate(self.tris) if self.tris else np.zeros((0, 3, 3))),
-            area_tri_cdf=np.ascontiguousarray(np.concatenate(self.cdf) if self.cdf else np.zeros(0)),
-        )
 
 
 def pack_camera(scene: Scene) -> PackedCamera:
@@ -403,8 +260,8 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None, trans
         mat_rows.append(pack_material(m, settings.model, k))
     mat_rows = np.array(mat_rows).reshape(-1, R.MATERIAL_COLS)
     textures, tex_info = pack_textures(texture_list)
-    light_rows = np.array([pack_light(l) for l in scene.lights if not isinstance(l, AreaLight)]).reshape(-1, R.LIGHT_COLS)
-    ambient = np.asarray(scene.ambient.radiance if scene.ambient else (0.0, 0.0, 0.0), dtype=np.float64)
+    light_rows = pack_lights(scene.lights)
+    ambient = ambient_light.pack(scene.ambient)
 
     camera = pack_camera(scene)
     pts = [camera.eye[None, :]]

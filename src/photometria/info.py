@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .compile import compile_scene
-from .scene import AreaLight, DirectionalLight, Material, PointLight, SpotLight
+from .lights import describe
+from .scene import Material
 
 
 def _fmt(v) -> str:
@@ -13,26 +14,8 @@ def _fmt(v) -> str:
 
 
 def describe_light(light) -> str:
-    c = _fmt(light.color)
-    if isinstance(light, SpotLight):
-        return (f"spot at {_fmt(light.position)} toward {_fmt(light.direction)}, {light.intensity:g} cd × {c}, "
-                f"cone {light.inner_angle:g}°–{light.outer_angle:g}°, falloff {light.falloff}")
-    if isinstance(light, PointLight):
-        return f"point at {_fmt(light.position)}, {light.intensity:g} cd × {c}, falloff {light.falloff}"
-    if isinstance(light, DirectionalLight):
-        return f"directional along {_fmt(light.direction)}, {light.intensity:g} lx × {c}"
-    if isinstance(light, AreaLight):
-        if light.shape == "rectangle":
-            u, v = np.asarray(light.u, dtype=float), np.asarray(light.v, dtype=float)
-            where = (f" at {_fmt(light.center)}, {np.linalg.norm(u):g} × {np.linalg.norm(v):g} m, "
-                     f"facing {_fmt(np.round(np.cross(u, v) / max(np.linalg.norm(np.cross(u, v)), 1e-300), 6))}")
-        elif light.shape == "disk":
-            where = f" at {_fmt(light.center)}, radius {light.radius:g} m, facing {_fmt(light.normal)}"
-        else:
-            where = f" with {len(light.vertices or ())} vertices"
-        return (f"area {light.shape}{where}, {light.intensity:g} nits × {c}"
-                + (", two-sided" if light.two_sided else ""))
-    return repr(light)
+    """One line about a light with its units (each type's own ``describe``, photometria.lights)."""
+    return describe(light)
 
 
 def _distinct_materials(materials) -> list:
@@ -62,7 +45,7 @@ def summarize(scene, name=None) -> str:
         lo, hi = cs.positions.min(axis=0), cs.positions.max(axis=0)
         lines.append(f"bounds: {_fmt(np.round(lo, 6))} to {_fmt(np.round(hi, 6))} m")
     if scene.ambient:
-        lines.append(f"ambient: {scene.ambient.intensity:g} nits × {_fmt(scene.ambient.color)}")
+        lines.append(f"ambient: {describe(scene.ambient)}")
     lines.append(f"lights: {len(scene.lights)}")
     for k, light in enumerate(scene.lights, 1):
         lines.append(f"  {k}. {describe_light(light)}")

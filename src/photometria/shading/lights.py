@@ -1,6 +1,8 @@
 """Light arriving at a point (docs/lights/point.md, spot.md, directional.md): the illuminance E_i and the direction l_i.
 
-``arrival`` dispatches on the light's type code to the falloff and spot-cone factors.
+``arrival`` is the one dispatch on the light's type code: a directional light's E and l here, a
+point light's distance attenuation (:mod:`photometria.lights.point`) and a spot light's cone
+factor on top of it (:mod:`photometria.lights.spot`), each written once in its type's module.
 Shared by flat, Gouraud and Phong shading and by the path tracer's next-event estimation.
 Visibility is not included here: the caller multiplies by the shadow ray's answer.
 """
@@ -11,41 +13,10 @@ import math
 
 from numba import njit
 
-from .records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT,
-                      L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE,
-                      LIGHT_DIRECTIONAL, LIGHT_SPOT)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def distance_attenuation(mode, kc, kl, kq, rng, d):
-    """att(d): 1/d² (Lambert's second law), 1, or OpenGL's 1/(kc + kl·d + kq·d²); times glTF's range window."""
-    if mode == FALLOFF_INVERSE_SQUARE:
-        att = 1.0 / (d * d) if d > 0.0 else 0.0
-    elif mode == FALLOFF_NONE:
-        att = 1.0
-    else:
-        den = kc + kl * d + kq * d * d
-        att = 1.0 / den if den > 0.0 else 0.0
-    if rng > 0.0:
-        q = d / rng
-        w = 1.0 - q * q * q * q
-        att *= min(max(w, 0.0), 1.0)
-    return att
-
-
-@njit(cache=True, nogil=True, inline="always")
-def spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, e, lx, ly, lz):
-    """s(θ) for a spot light pointing along a, θ the angle between a and −l (glTF cone, OpenGL exponent)."""
-    cos_theta = -(a0 * lx + a1 * ly + a2 * lz)
-    if hard_edge != 0.0:
-        s = 1.0 if cos_theta >= cos_outer else 0.0
-    else:
-        t = (cos_theta - cos_outer) / (cos_inner - cos_outer)
-        t = min(max(t, 0.0), 1.0)
-        s = t * t
-    if e != 0.0 and s != 0.0:
-        s *= max(cos_theta, 0.0) ** e
-    return s
+from ..lights.point import distance_attenuation
+from ..lights.spot import spot_factor
+from .records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS,
+                      L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_SPOT)
 
 
 @njit(cache=True, nogil=True, inline="always")

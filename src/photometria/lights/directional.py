@@ -1,0 +1,31 @@
+"""The directional light (docs/lights/directional.md): parallel rays along ``direction``, ``intensity``
+the illuminance in lux on a surface facing it, the same everywhere (no falloff).
+
+Its record (:func:`pack`) and description; its arrival (l = −direction, E = color·intensity, at
+infinite distance) is the first branch of :func:`photometria.shading.lights.arrival`.
+:class:`~photometria.scene.DirectionalLight` is in :mod:`photometria.scene.lights`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene.lights import DirectionalLight
+from ..shading import records as R
+from .point import fmt
+
+CLASS = DirectionalLight
+CODE = R.LIGHT_DIRECTIONAL
+
+
+def pack(light: DirectionalLight) -> np.ndarray:
+    row = np.zeros(R.LIGHT_COLS)
+    row[R.L_TYPE] = CODE
+    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
+    a = np.asarray(light.direction, dtype=np.float64)
+    row[R.L_DIR:R.L_DIR + 3] = a / np.linalg.norm(a)
+    return row
+
+
+def describe(light: DirectionalLight) -> str:
+    return f"directional along {fmt(light.direction)}, {light.intensity:g} lx × {fmt(light.color)}"
