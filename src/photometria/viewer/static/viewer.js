@@ -13,7 +13,7 @@
   const state = {
     ws: null, seq: 0, inputTimes: new Map(), compare: null, view: { mode: "image" }, divider: 0.5,
     sides: {}, dirty: false, controls: new Map(), dragging: null, width: 640, height: 480, pick: null,
-    legend: null,
+    legend: null, statsShown: -1e9,
   };
   // What tests and the bench read: frames drawn, and per frame the delay from the input it shows.
   const stats = { frames: 0, drawn: 0, latencies: [], lastSeq: 0, lastFrame: null, times: [], headers: [] };
@@ -40,7 +40,7 @@
   function onText(msg) {
     switch (msg.type) {
       case "scene": buildScene(msg); break;
-      case "values": for (const [p, v] of Object.entries(msg.values)) updateControl(p, v); refreshPick(); break;
+      case "values": showValues(msg.values); break;
       case "error": showMessage(msg.message, msg.path); break;
       case "note": $("note").textContent = msg.message; break;
       case "status": setStatus(msg.text); break;
@@ -50,26 +50,40 @@
   }
 
   // ---- frames -----------------------------------------------------------------------------
+  // A frame is kept as it came (raw RGBA as an ImageData over the message's own bytes, JPEG/PNG
+  // as a decoded ImageBitmap) and put on the canvas only in the next animation frame: frames that
+  // arrive faster than the screen refreshes cost no drawing, and a frame is copied once, into the
+  // canvas, not through a canvas of its own first.
+  const decoder = new TextDecoder();
   function onFrame(buf) {
     const dv = new DataView(buf);
     const n = dv.getUint32(0);
-    const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+    const header = JSON.parse(decoder.decode(new Uint8Array(buf, 4, n)));
     const body = new Uint8Array(buf, 4 + n);
     stats.frames++;
     const side = header.side;
-    const done = (source) => {
-      let off = state.sides[side] && state.sides[side].canvas;
-      if (!off) off = document.createElement("canvas");
-      if (off.width !== header.w || off.height !== header.h) { off.width = header.w; off.height = header.h; }
-      const octx = off.getContext("2d");
-      if (source instanceof ImageData) octx.putImageData(source, 0, 0); else octx.drawImage(source, 0, 0);
-      state.sides[side] = { canvas: off, header };
+    const keep = (image) => {
+      const old = state.sides[side];
+      if (old && old.header.frame > header.frame) { if (image.close) image.close(); return; }  // decoded late
+      if (old && old.image.close && old.image !== image) old.image.close();
+      state.sides[side] = { image, header };
       scheduleDraw();
     };
     if (header.format === "rgba") {
-      done(new ImageData(new Uint8ClampedArray(body.buffer, body.byteOffset, header.w * header.h * 4), header.w, header.h));
+      keep(new ImageData(new Uint8ClampedArray(body.buffer, body.byteOffset, header.w * header.h * 4), header.w, header.h));
     } else {
-      createImageBitmap(new Blob([body], { type: header.format === "jpeg" ? "image/jpeg" : "image/png" })).then(done);
+      createImageBitmap(new Blob([body], { type: header.format === "jpeg" ? "image/jpeg" : "image/png" })).then(keep);
+    }
+  }
+
+  // The columns [x, w) of a side's image onto the canvas.
+  function paint(s, x, w, h) {
+    if (s.image instanceof ImageData) {
+      if (x === 0) ctx.putImageData(s.image, 0, 0); else ctx.putImageData(s.image, 0, 0, x, 0, w - x, h);
+    } else if (x === 0) {
+      ctx.drawImage(s.image, 0, 0);
+    } else {
+      ctx.drawImage(s.image, x, 0, w - x, h, x, 0, w - x, h);
     }
   }
 
@@ -90,12 +104,12 @@
       // A small image is shown at least 640 pixels wide (each pixel a block), a large one fits the page.
       canvas.style.width = `${Math.max(w, 640)}px`;
     }
-    ctx.drawImage(a.canvas, 0, 0);
+    paint(a, 0, w, h);
     let shown = [a.header];
     const b = state.sides.b;
     if (state.compare && !diff && b && b.header.w === w && b.header.h === h) {
       const x = Math.round(state.divider * w);
-      ctx.drawImage(b.canvas, x, 0, w - x, h, x, 0, w - x, h);
+      if (x < w) paint(b, x, w, h);
       shown.push(b.header);
     }
     // The delay of this frame: from the newest input it shows to now, the animation frame that
@@ -118,8 +132,24 @@
     canvas.dataset.seq = String(seq);
     if (shown.length === 2 || diff) canvas.dataset.compare = "1"; else delete canvas.dataset.compare;
     if (state.status !== "ready") { setStatus(""); state.status = "ready"; }
-    showStats(shown);
+    if (now - state.statsShown > 250 || shown.some((s) => s.renderer === "path")) { state.statsShown = now; showStats(shown); }
     showLegend(shown.map((s) => s.legend).find((l) => l) || null);
+  }
+
+  // New values for the controls (a drag moves the camera every frame): shown at most every
+  // 100 ms, the newest of each path, so that the controls' repainting stays out of the way of
+  // the frames; the image is what shows the change at once.
+  const pendingValues = new Map();
+  let valuesTimer = null;
+  function showValues(values) {
+    for (const [p, v] of Object.entries(values)) pendingValues.set(p, v);
+    if (valuesTimer !== null) return;
+    valuesTimer = setTimeout(() => {
+      valuesTimer = null;
+      for (const [p, v] of pendingValues) updateControl(p, v);
+      pendingValues.clear();
+      refreshPick();
+    }, 100);
   }
 
   function showStats(shown) {
@@ -145,8 +175,13 @@
     return String(x);
   }
 
+  let legendShown = null;
   function showLegend(legend) {
     const box = $("legend");
+    // The same scale as the frame before (every frame of a drag): nothing to redraw.
+    const key = legend ? JSON.stringify(legend) : null;
+    if (key === legendShown) return;
+    legendShown = key;
     if (!legend) { box.hidden = true; return; }
     box.hidden = false;
     const stops = legend.stops.map(([s, c]) => `rgb(${c[0]},${c[1]},${c[2]}) ${(100 * s).toFixed(1)}%`).join(", ");
