@@ -41,3 +41,4 @@ nav:
   - Images and tone maps: images.md
   - Bad input and errors: errors.md
   - Compiled kernels: compilation.md
+  - How the code is laid out: architecture.md

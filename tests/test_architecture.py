@@ -1,4 +1,4 @@
-"""The package's shape: no import circles, leaves that stay leaves (docs/index.md).
+"""The package's shape: no import circles, leaves that stay leaves (docs/architecture.md).
 
 Imports are read from the source (``ast``), not executed. Module-level imports must form no
 circle anywhere; the ``io`` readers and the leaves below must not reach back even through the

@@ -88,6 +88,9 @@ pixel pix0, samples from s0), with the seed, max_depth, area-light strategy, the
 Russian roulette and the ray offset eps (m)."""
 PathOutput = namedtuple("PathOutput", "radiance depth normal albedo")
 PathOutput.__doc__ = """Per-path results: radiance (n, 3) nits and the first hit's depth (m), normal and albedo."""
+PixelSums = namedtuple("PixelSums", "count rgb_sum rgb_sq depth_sum depth_hits normal_sum albedo_sum")
+PixelSums.__doc__ = """Per-pixel sums of the samples so far: their count, radiance and its square, the depth of the
+hits and their count, the normals and albedos."""
 
 
 # ----------------------------------------------------------------------------------------------
@@ -491,13 +494,16 @@ def trace_paths(scene, job, cam, geo, surf, lit, out):
 
 
 @njit(cache=True, nogil=True)
-def accumulate(q0, q1, per_pixel, npix, pix0, radiance, aov_depth, aov_normal, aov_albedo, count, rgb_sum,
-               rgb_sq, depth_sum, depth_hits, normal_sum, albedo_sum):
-    """Add a batch's finished paths to the sums of its pixels q0 … q1 − 1 (of the batch's npix,
-    path s·npix + q), each pixel in sample order: the sums do not depend on the thread count.
+def accumulate(q0, q1, per_pixel, npix, pix0, out, sums):
+    """Add a batch's finished paths (``out``, :class:`PathOutput`) to the sums (:class:`PixelSums`)
+    of its pixels q0 … q1 − 1 (of the batch's npix, path s·npix + q), each pixel in sample order:
+    the sums do not depend on the thread count.
 
     A non-finite path value (none should occur) counts as 0 so that no NaN reaches an image.
     """
+    radiance, aov_depth, aov_normal, aov_albedo = out.radiance, out.depth, out.normal, out.albedo
+    count, rgb_sum, rgb_sq, depth_sum = sums.count, sums.rgb_sum, sums.rgb_sq, sums.depth_sum
+    depth_hits, normal_sum, albedo_sum = sums.depth_hits, sums.normal_sum, sums.albedo_sum
     for q in range(q0, q1):
         gq = pix0 + q
         count[gq] += per_pixel
@@ -604,8 +610,8 @@ class PathAccumulator:
                                 np.asarray(st.background, dtype=np.float64))
         self._eps = 1e-5 * cs.extent
         n = self.width * self.height
-        self._sums = (np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
-                      np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
+        self._sums = PixelSums(np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n),
+                               np.zeros(n, dtype=np.int64), np.zeros((n, 3)), np.zeros((n, 3)))
         self._buffers = None   # the _Batch, kept between passes
         # The Embree scene the kernels call (0: no triangles; every ray misses).
         self._embree = ray_scene.embree() if ray_scene is not None and cs.n_triangles else None
@@ -695,8 +701,7 @@ class PathAccumulator:
                     if stop.is_set():
                         raise KeyboardInterrupt
                     # One kernel call: an interrupt never leaves a batch half added.
-                    accumulate(0, np_chunk, ns, np_chunk, pix0, batch.radiance, batch.depth, batch.normal,
-                               batch.albedo, *self._sums)
+                    accumulate(0, np_chunk, ns, np_chunk, pix0, out, self._sums)
                     self.paths += n
                     tick("path tracing", (done * npix_total + (pix0 + np_chunk) * ns) / (spp * npix_total))
                 done += ns
