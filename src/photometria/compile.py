@@ -224,11 +224,8 @@ def compile_scene(scene: Scene, settings, cache: BuildCache | None = None, trans
         del cache.built[key]
     area = AreaLightBuilder(warn_many=settings.renderer == "raster")
     for i, light in enumerate(scene.lights):
-        if isinstance(light, AreaLight):
-            try:
-                parts.append((area.add_light(light), shading_default, ("area", i)))
-            except PhotometriaError as e:
-                raise e.located(file=scene.source, key_prefix=f"lights[{i + 1}]")
+        if isinstance(light, AreaLight):  # checked and triangulated when it was made
+            parts.append((area.add_light(light), shading_default, ("area", i)))
 
     materials, slot_index = [], {}
     for mesh, _, slot in parts:

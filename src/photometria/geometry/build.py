@@ -16,7 +16,6 @@ from typing import Optional
 import numpy as np
 
 from ..errors import PhotometriaError, one_of, warn
-from ..io.mesh_data import clean_mesh, warn_dropped
 from ..scene.material import Material
 from ..scene.objects import NORMALS, Object
 from . import primitives
@@ -58,13 +57,7 @@ def _object_parts(obj: Object, scene):
         return _shape_mesh(obj)
     if obj.mesh is not None:
         return [(p.vertices, p.faces, p.normals, p.material, p.name, p.uvs) for p in scene.mesh_file(obj).parts]
-    source = f"object {obj.name!r}" if obj.name else None
-    if obj.uvs is None:
-        V, F, N, dropped = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals)
-        UV = None
-    else:
-        V, F, N, dropped, UV = clean_mesh(obj.vertices, obj.faces, obj.vertex_normals, uvs=obj.uvs)
-    warn_dropped(source or "object", dropped)
+    V, F, N, UV = obj.checked_mesh()
     return [(V, F, N, None, obj.name, UV)]
 
 

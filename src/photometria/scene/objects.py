@@ -143,9 +143,26 @@ class Object:
         files[key] = loaded
         return loaded
 
+    def checked_mesh(self):
+        """An in-code mesh (``vertices`` + ``faces``) checked as a mesh file's are (docs/errors.md):
+        ``(vertices, faces, normals or None, uvs or None)`` with degenerate triangles dropped (one
+        warning, the first time). Checked once: the Scene does it when it is made."""
+        checked = self.__dict__.get("_checked")
+        if checked is None:
+            from ..io.mesh_data import clean_mesh, warn_dropped
+            if self.uvs is None:
+                V, F, N, dropped = clean_mesh(self.vertices, self.faces, self.vertex_normals)
+                UV = None
+            else:
+                V, F, N, dropped, UV = clean_mesh(self.vertices, self.faces, self.vertex_normals, uvs=self.uvs)
+            warn_dropped(f"object {self.name!r}" if self.name else "object", dropped)
+            checked = self.__dict__["_checked"] = (V, F, N, UV)
+        return checked
+
     def __getstate__(self):
-        # A pickled scene (a Dask task) carries the file name; the worker reads the file itself.
-        return {k: v for k, v in self.__dict__.items() if k != "_mesh_files"}
+        # A pickled scene (a Dask task) carries the file name and the arrays as given; the worker
+        # reads and checks them itself.
+        return {k: v for k, v in self.__dict__.items() if k not in ("_mesh_files", "_checked")}
 
     def __setstate__(self, state):
         self.__dict__.update(state)

@@ -62,13 +62,16 @@ class Scene:
                 raise PhotometriaError(f"unknown material {obj.material!r}" + (f", {hint}" if hint else ""),
                                        "a name defined under [materials]" if self.materials else "a [materials.NAME] table",
                                        key=f"objects[{i}].material")
-        # Mesh files are read (and checked) with the scene, not when it is rendered.
+        # Meshes are read (files) and checked (files and in-code arrays) with the scene, not when
+        # it is rendered: the compile step and the kernels see valid triangles only.
         for i, obj in enumerate(self.objects):
-            if obj.mesh is not None:
-                try:
+            try:
+                if obj.mesh is not None:
                     obj.mesh_file(self.resolve(obj.mesh))
-                except PhotometriaError as e:
-                    raise e.located(file=self.source, key_prefix=f"objects[{i + 1}]")
+                elif obj.vertices is not None:
+                    obj.checked_mesh()
+            except PhotometriaError as e:
+                raise e.located(file=self.source, key_prefix=f"objects[{i + 1}]")
 
     def material_of(self, obj: Object) -> Optional[Material]:
         """The material an object asked for (None: its mesh file's own, else the default)."""
