@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import photometria as pm
-from photometria.lights.area import AreaLightBuilder
+from photometria.shading.lights.area import AreaLightBuilder
 from photometria.shading import area_exact as AE
 from photometria.shading.records import MODEL_BLINN_PHONG, MODEL_PHONG
 

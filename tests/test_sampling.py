@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from photometria.lights.area import AreaLightBuilder
+from photometria.shading.lights.area import AreaLightBuilder
 from photometria.scene import AreaLight
 from photometria.shading import records as R
 from photometria.shading.area import sample_area_light

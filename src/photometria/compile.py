@@ -13,9 +13,9 @@ import numpy as np
 
 from .errors import PhotometriaError
 from .geometry.build import build_object
-from .lights import ambient as ambient_light
-from .lights import pack_lights
-from .lights.area import AreaLightBuilder, _AreaMesh
+from .shading.lights import ambient as ambient_light
+from .shading.lights import pack_lights
+from .shading.lights.area import AreaLightBuilder, _AreaMesh
 from .scene import AreaLight, Scene
 from .scene.material import Material
 from .shading import records as R

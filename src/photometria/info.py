@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .compile import compile_scene
-from .lights import describe
+from .shading.lights import describe
 from .scene import Material
 
 
@@ -14,7 +14,7 @@ def _fmt(v) -> str:
 
 
 def describe_light(light) -> str:
-    """One line about a light with its units (each type's own ``describe``, photometria.lights)."""
+    """One line about a light with its units (each type's own ``describe``, photometria.shading.lights)."""
     return describe(light)
 
 

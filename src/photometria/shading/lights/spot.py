@@ -2,7 +2,7 @@
 
 Its record (:func:`pack`: the point light's columns plus the cone), its cone factor s(θ) (glTF's
 smooth t² fade between the inner and outer angles, OpenGL's cos^e exponent; a numba function that
-:func:`photometria.shading.lights.arrival` multiplies into the point light's E) and its
+:func:`photometria.shading.lights.dispatch.arrival` multiplies into the point light's E) and its
 description. :class:`~photometria.scene.SpotLight` is in :mod:`photometria.scene.lights`.
 """
 
@@ -13,8 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ..scene.lights import SpotLight
-from ..shading import records as R
+from ...scene.lights import SpotLight
+from .. import records as R
 from .point import fmt, pack_falloff
 
 CLASS = SpotLight

@@ -1,8 +1,8 @@
 """Light arriving at a point (docs/lights/point.md, spot.md, directional.md): the illuminance E_i and the direction l_i.
 
 ``arrival`` is the one dispatch on the light's type code: a directional light's E and l here, a
-point light's distance attenuation (:mod:`photometria.lights.point`) and a spot light's cone
-factor on top of it (:mod:`photometria.lights.spot`), each written once in its type's module.
+point light's distance attenuation (:mod:`photometria.shading.lights.point`) and a spot light's cone
+factor on top of it (:mod:`photometria.shading.lights.spot`), each written once in its type's module.
 Shared by flat, Gouraud and Phong shading and by the path tracer's next-event estimation.
 Visibility is not included here: the caller multiplies by the shadow ray's answer.
 """
@@ -13,9 +13,9 @@ import math
 
 from numba import njit
 
-from ..lights.point import distance_attenuation
-from ..lights.spot import spot_factor
-from .records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS,
+from .point import distance_attenuation
+from .spot import spot_factor
+from ..records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS,
                       L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_SPOT)
 
 

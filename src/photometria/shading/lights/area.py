@@ -16,13 +16,13 @@ import math
 
 import numpy as np
 
-from ..color import luminance
-from ..errors import warn
-from ..geometry.polygon import newell_normal
-from ..scene.lights import AreaLight
-from ..scene.material import Material
-from ..shading import records as R
-from ..shading.area import emitted_cosine_at, sample_area_light  # noqa: F401 (the type's sampling)
+from ...color import luminance
+from ...errors import warn
+from ...geometry.polygon import newell_normal
+from ...scene.lights import AreaLight
+from ...scene.material import Material
+from .. import records as R
+from ..area import emitted_cosine_at, sample_area_light  # noqa: F401 (the type's sampling)
 from .point import fmt
 
 CLASS = AreaLight

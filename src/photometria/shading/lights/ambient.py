@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene.lights import AmbientLight
+from ...scene.lights import AmbientLight
 from .point import fmt
 
 CLASS = AmbientLight

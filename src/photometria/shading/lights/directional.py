@@ -2,7 +2,7 @@
 the illuminance in lux on a surface facing it, the same everywhere (no falloff).
 
 Its record (:func:`pack`) and description; its arrival (l = −direction, E = color·intensity, at
-infinite distance) is the first branch of :func:`photometria.shading.lights.arrival`.
+infinite distance) is the first branch of :func:`photometria.shading.lights.dispatch.arrival`.
 :class:`~photometria.scene.DirectionalLight` is in :mod:`photometria.scene.lights`.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene.lights import DirectionalLight
-from ..shading import records as R
+from ...scene.lights import DirectionalLight
+from .. import records as R
 from .point import fmt
 
 CLASS = DirectionalLight

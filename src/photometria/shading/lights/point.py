@@ -1,7 +1,7 @@
 """The point light (docs/lights/point.md): isotropic, ``intensity`` in candela, E = I·att(d) toward it.
 
 Everything the renderers know of the type: its record (:func:`pack`), its distance attenuation
-att(d) (a numba function that :func:`photometria.shading.lights.arrival` calls for point and spot
+att(d) (a numba function that :func:`photometria.shading.lights.dispatch.arrival` calls for point and spot
 lights alike), and its one-line description (``photometria info``). The user-facing
 :class:`~photometria.scene.PointLight` (validation, the TOML keys, which are its fields) is in
 :mod:`photometria.scene.lights`, which imports no numba; the glTF ``KHR_lights_punctual`` mapping
@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..scene.lights import PointLight
-from ..shading import records as R
+from ...scene.lights import PointLight
+from .. import records as R
 
 CLASS = PointLight
 CODE = R.LIGHT_POINT
