@@ -173,19 +173,25 @@ class _PlaywrightPage:
         self.p.select_option("#format", fmt)
 
 
-def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
-    """Drag across the canvas for ``seconds``; returns (frames drawn, latencies ms, headers,
-    seconds, input events, frames received, frames rendered, CPU seconds by role)."""
+def hover(page, seconds: float, server_pid: int, hz: float = 125.0) -> dict:
+    """Move the mouse over the image without a button for ``seconds``: no frame, only what the
+    mouse itself costs. Returns CPU seconds per second by role."""
     box = page.box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.down(cx, cy)
-    before = page.evaluate(STATS_BEFORE)
     cpu0 = cpu_by_role(server_pid)
     t0 = time.perf_counter()
+    _sweep(page, cx, cy, box["width"], t0, seconds, hz)
+    elapsed = time.perf_counter() - t0
+    cpu1 = cpu_by_role(server_pid)
+    return {k: (cpu1[k] - cpu0[k]) / elapsed for k in cpu0}
+
+
+def _sweep(page, cx, cy, width, t0, seconds, hz):
+    """Mouse moves to and fro across the middle of the image at ``hz``; returns (moves, last x)."""
     x, step, moves, due = cx, 3, 0, t0
     while time.perf_counter() - t0 < seconds:
         x += step
-        if abs(x - cx) > box["width"] / 3:
+        if abs(x - cx) > width / 3:
             step = -step
         page.move(x, cy)
         moves += 1
@@ -196,6 +202,19 @@ def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
         else:
             due = time.perf_counter()  # behind: a mouse does not make up for lost time
     page.settle()
+    return moves, x
+
+
+def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
+    """Drag across the canvas for ``seconds``; returns (frames drawn, latencies ms, headers,
+    seconds, input events, frames received, frames rendered, CPU seconds by role)."""
+    box = page.box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.down(cx, cy)
+    before = page.evaluate(STATS_BEFORE)
+    cpu0 = cpu_by_role(server_pid)
+    t0 = time.perf_counter()
+    moves, x = _sweep(page, cx, cy, box["width"], t0, seconds, hz)
     elapsed = time.perf_counter() - t0
     cpu1 = cpu_by_role(server_pid)
     page.up(x, cy)
@@ -213,7 +232,8 @@ def measure(page, formats, seconds, server_pid):
         page.pause(1.5)
         drive(page, 1.0, server_pid)  # warm-up
         drawn, lat, hdr, elapsed, moves, received, rendered, cpu = drive(page, seconds, server_pid)
-        results[fmt] = (drawn / elapsed, lat, hdr, moves / elapsed, received, rendered, drawn, cpu)
+        idle = hover(page, min(3.0, seconds), server_pid)
+        results[fmt] = (drawn / elapsed, lat, hdr, moves / elapsed, received, rendered, drawn, cpu, idle)
     return results
 
 
@@ -224,12 +244,18 @@ def baseline(seconds: float):
     from photometria.viewer.orbit import orbit
     r = pm.Renderer(demo_scene())
     r.render()  # compile / warm up
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), _own_cpu()
     while time.perf_counter() - t0 < seconds:
         r.set("camera.position", orbit(r.scene.camera, 6, 0))
         r.render()
         n += 1
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), (_own_cpu() - c0) / n
+
+
+def _own_cpu() -> float:
+    import resource
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
 
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update"]
@@ -237,7 +263,7 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-net
 
 def report(title, results):
     print(title)
-    for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu) in results.items():
+    for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu, idle) in results.items():
         render = statistics.median(h["render_ms"] for h in hdr) if hdr else float("nan")
         tone = statistics.median(h.get("tonemap_ms", 0) for h in hdr) if hdr else float("nan")
         enc = statistics.median(h.get("encode_ms", 0) for h in hdr) if hdr else float("nan")
@@ -296,16 +322,31 @@ def main(argv=None):
     if args.playwright:
         runs["mouse events from Playwright (its driver is sent every frame)"] = viewer(with_playwright)
     bases.append(baseline(args.seconds / 2))
-    base = statistics.mean(bases)
+    base = statistics.mean(b[0] for b in bases)
+    base_cpu = statistics.mean(b[1] for b in bases)
 
     print(f"photometria view, demo scene 640×480 raster, Chromium headless, {args.seconds:g} s of dragging per format")
     for title, results in runs.items():
         report(title + ":", results)
     print(f"  baseline, same orbit in-process (Renderer.render alone): {base:5.1f} frames/s "
-          f"(before {bases[0]:.1f}, after {bases[1]:.1f})")
+          f"(before {bases[0][0]:.1f}, after {bases[1][0]:.1f}), {1000 * base_cpu:.0f} ms CPU a frame")
     for title, results in runs.items():
         for fmt, (fps, *_rest) in results.items():
             print(f"  {fmt}: viewer / baseline = {fps / base:.2f} ({title.split(',')[0]})")
+    # What the load of other programs changes least: CPU time. The mouse costs CPU per second
+    # whether frames come or not (measured by moving it without a button); the rest is per frame.
+    # On two idle cores, F frames a second need F × (per frame) + (the mouse) ≤ 2 CPU s per s.
+    print("  CPU time (less dependent on other load than frames/s), and the frame rate it allows on 2 idle cores:")
+    print(f"    baseline: {1000 * base_cpu:5.1f} ms a frame → ≤ {2 / base_cpu:4.1f} frames/s")
+    for title, results in runs.items():
+        for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu, idle) in results.items():
+            per = {k: max(0.0, cpu[k] - idle[k]) / fps for k in cpu}
+            mouse = sum(idle.values())
+            total = sum(per.values())
+            bound = (2 - mouse) / total
+            print(f"    {fmt} ({title.split(',')[0]}): a frame: viewer {1000 * per['viewer']:5.1f} + Chromium "
+                  f"{1000 * per['chromium']:5.1f} + harness {1000 * per['harness']:4.1f} = {1000 * total:5.1f} ms; "
+                  f"the mouse {mouse:.2f} CPU s/s → ≤ {bound:4.1f} frames/s, {bound * base_cpu / 2:.2f} of the baseline's")
     load = os.getloadavg()
     print(f"  load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
