@@ -13,7 +13,9 @@ the frame. It reports, per frame format (raw RGBA and JPEG):
   time to take is dropped on the server, never queued);
 - where the two cores went: CPU seconds per second of dragging of the viewer (render threads,
   event loop), of Chromium (all its processes) and of this harness (this script, and with
-  ``--playwright`` Playwright's driver), read from /proc.
+  ``--playwright`` Playwright's driver), read from /proc; and the CPU time per frame drawn, with
+  the frame rate it would allow on two idle cores (a machine shared with other programs cuts
+  frames/s far more than it inflates CPU time).
 
 Chromium is driven by ``bench/devtools.py``, a minimal DevTools client, not by Playwright:
 Playwright reports every WebSocket frame the page receives to its driver (see that module), a
@@ -173,19 +175,6 @@ class _PlaywrightPage:
         self.p.select_option("#format", fmt)
 
 
-def hover(page, seconds: float, server_pid: int, hz: float = 125.0) -> dict:
-    """Move the mouse over the image without a button for ``seconds``: no frame, only what the
-    mouse itself costs. Returns CPU seconds per second by role."""
-    box = page.box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    cpu0 = cpu_by_role(server_pid)
-    t0 = time.perf_counter()
-    _sweep(page, cx, cy, box["width"], t0, seconds, hz)
-    elapsed = time.perf_counter() - t0
-    cpu1 = cpu_by_role(server_pid)
-    return {k: (cpu1[k] - cpu0[k]) / elapsed for k in cpu0}
-
-
 def _sweep(page, cx, cy, width, t0, seconds, hz):
     """Mouse moves to and fro across the middle of the image at ``hz``; returns (moves, last x)."""
     x, step, moves, due = cx, 3, 0, t0
@@ -232,8 +221,7 @@ def measure(page, formats, seconds, server_pid):
         page.pause(1.5)
         drive(page, 1.0, server_pid)  # warm-up
         drawn, lat, hdr, elapsed, moves, received, rendered, cpu = drive(page, seconds, server_pid)
-        idle = hover(page, min(3.0, seconds), server_pid)
-        results[fmt] = (drawn / elapsed, lat, hdr, moves / elapsed, received, rendered, drawn, cpu, idle)
+        results[fmt] = (drawn / elapsed, lat, hdr, moves / elapsed, received, rendered, drawn, cpu)
     return results
 
 
@@ -263,7 +251,7 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-net
 
 def report(title, results):
     print(title)
-    for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu, idle) in results.items():
+    for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu) in results.items():
         render = statistics.median(h["render_ms"] for h in hdr) if hdr else float("nan")
         tone = statistics.median(h.get("tonemap_ms", 0) for h in hdr) if hdr else float("nan")
         enc = statistics.median(h.get("encode_ms", 0) for h in hdr) if hdr else float("nan")
@@ -333,20 +321,18 @@ def main(argv=None):
     for title, results in runs.items():
         for fmt, (fps, *_rest) in results.items():
             print(f"  {fmt}: viewer / baseline = {fps / base:.2f} ({title.split(',')[0]})")
-    # What the load of other programs changes least: CPU time. The mouse costs CPU per second
-    # whether frames come or not (measured by moving it without a button); the rest is per frame.
-    # On two idle cores, F frames a second need F × (per frame) + (the mouse) ≤ 2 CPU s per s.
-    print("  CPU time (less dependent on other load than frames/s), and the frame rate it allows on 2 idle cores:")
-    print(f"    baseline: {1000 * base_cpu:5.1f} ms a frame → ≤ {2 / base_cpu:4.1f} frames/s")
+    # CPU time per frame drawn, all of it (the mouse's too), during the drag: on two idle cores
+    # N ms of it allow at most 2000/N frames a second. Load from other programs inflates CPU
+    # time less than it cuts frames/s, so this stays a (conservative) bound on a shared machine.
+    print("  CPU time per frame drawn during the drag, and the frame rate it allows on 2 idle cores:")
+    print(f"    baseline: {1000 * base_cpu:5.1f} ms → ≤ {2 / base_cpu:4.1f} frames/s")
     for title, results in runs.items():
-        for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu, idle) in results.items():
-            per = {k: max(0.0, cpu[k] - idle[k]) / fps for k in cpu}
-            mouse = sum(idle.values())
+        for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu) in results.items():
+            per = {k: v / fps for k, v in cpu.items()}
             total = sum(per.values())
-            bound = (2 - mouse) / total
-            print(f"    {fmt} ({title.split(',')[0]}): a frame: viewer {1000 * per['viewer']:5.1f} + Chromium "
-                  f"{1000 * per['chromium']:5.1f} + harness {1000 * per['harness']:4.1f} = {1000 * total:5.1f} ms; "
-                  f"the mouse {mouse:.2f} CPU s/s → ≤ {bound:4.1f} frames/s, {bound * base_cpu / 2:.2f} of the baseline's")
+            print(f"    {fmt} ({title.split(',')[0]}): viewer {1000 * per['viewer']:5.1f} + Chromium "
+                  f"{1000 * per['chromium']:5.1f} + harness {1000 * per['harness']:4.1f} = {1000 * total:5.1f} ms "
+                  f"→ ≤ {2 / total:4.1f} frames/s, {base_cpu / total:.2f} of the baseline's")
     load = os.getloadavg()
     print(f"  load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
