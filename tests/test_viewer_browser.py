@@ -239,6 +239,10 @@ def test_bad_values_get_a_message_and_the_server_goes_on(fresh):
     fresh.wait_for_function("document.getElementById('message').textContent.includes('out of range')",
                             timeout=TIMEOUT)
     assert "lights.0.intensity" in fresh.text_content("#message")
+    # The control keeps the value in force, marked as refused.
+    fresh.wait_for_function("document.querySelector('[data-param=\"lights.0.intensity\"] input.typed')"
+                            ".value === '4'", timeout=TIMEOUT)
+    assert "bad" in fresh.get_attribute('[data-param="lights.0.intensity"] input.typed', "class")
     type_value(fresh, "lights.0.position", "[1, 2")
     fresh.wait_for_function("document.getElementById('message').textContent.includes('not a value')",
                             timeout=TIMEOUT)

@@ -372,8 +372,10 @@
   }
 
   function setControl(entry, v, force) {
+    // A refused value comes back as the value in force, unchanged: the box stays marked until
+    // a value is taken.
+    if (force || JSON.stringify(v) !== JSON.stringify(entry.value)) entry.typed.classList.remove("bad");
     entry.value = v;
-    entry.typed.classList.remove("bad");
     if (force || document.activeElement !== entry.typed) entry.typed.value = typedText(v);
     if (state.dragging !== entry.c.path || force) {
       entry.sliders.forEach((r, i) => { r.value = String(toSlider(entry.c, Array.isArray(v) ? v[i] : v)); });
