@@ -679,3 +679,39 @@ def test_a_view_or_format_change_shows_the_rendered_images_again_without_a_rende
         assert not rec.texts("error")
     finally:
         e.stop()
+
+
+def test_values_beyond_a_live_frame_are_refused_with_a_message(engine):
+    e, rec = engine
+
+    def refused(values, seq, text):
+        n = len(rec.texts("error"))
+        e.submit({"type": "set", "values": values, "seq": seq})
+        rec.wait(lambda: len(rec.texts("error")) > n)
+        assert text in rec.texts("error")[-1]["message"]
+
+    refused({"render.height": 2400, "render.width": 4000}, 1, "a 4000×2400 frame is too large to render live")
+    refused({"objects.1.segments": 8192}, 2, "objects.1.segments = 8192 is too many to render live")
+    # Nothing of a refused value stays: the next frame is the small scene's, at its own size.
+    e.submit({"type": "set", "values": {"render.height": 48, "render.width": 64, "lights.0.intensity": 5.0},
+              "seq": 9})
+    rec.wait(lambda: any(h["seq"] == 9 for h, _ in rec.frames()))
+    header, pixels = [f for f in rec.frames() if f[0]["seq"] == 9][-1]
+    assert (header["w"], header["h"]) == (64, 48)
+    expected = pm.Renderer(small_scene()).set("lights.0.intensity", 5.0).render().to_uint8()
+    assert (np.frombuffer(pixels, dtype=np.uint8).reshape(48, 64, 4)[..., :3] == expected).all()
+
+
+def test_the_live_budget_counts_pixels_samples_and_area_samples():
+    from photometria.viewer.engine import MAX_LIVE_WORK, live_budget
+    scene = small_scene().with_values({"render.width": 1920, "render.height": 1080})
+    live_budget(scene)  # 2.1 M pixel samples: live
+    with pytest.raises(PhotometriaError, match="1920×1080 pixels × 256 samples is too much"):
+        live_budget(scene.with_values({"render.samples": 256}), "render.samples")
+    area = pm.Scene(lights=(pm.AreaLight(intensity=1.0),), render=scene.render)
+    live_budget(area.with_values({"render.area_samples": 64}))  # 1920·1080·64 < 2^28
+    assert 1920 * 1080 * 256 > MAX_LIVE_WORK
+    with pytest.raises(PhotometriaError, match="× 256 area samples"):
+        live_budget(area.with_values({"render.area_samples": 256}), "render.area_samples")
+    # The path tracer renders a pass at a time: its spp is no limit.
+    live_budget(scene.with_values({"render.renderer": "path", "render.spp": 1 << 20}))

@@ -281,8 +281,10 @@ class Engine:
         old = self._all_paths()[path]
         left.set(path, a)
         try:
+            live_budget(left.scene, path)
             right = self._factory(left.scene)
             right.set(path, b)
+            live_budget(right.scene, path)
         except PhotometriaError:
             left.set(path, old)
             raise
@@ -386,6 +388,7 @@ class Engine:
                 for side in targets:
                     self.sides[side].set(path, value)
                     done.append(side)
+                    live_budget(self.sides[side].scene, path)
             except Exception as e:  # noqa: BLE001 - a value the checks did not foresee must not split the sides
                 for side in done:  # all sides or none
                     self.sides[side].set(path, old)
@@ -515,6 +518,39 @@ class Engine:
         overlay = pick_overlay(result, r.scene.camera, w, h)
         self.publish(jsonable({"type": "pick", "side": side, "x": x, "y": y, "result": result, "overlay": overlay,
                                "renderer": r.settings.renderer}))
+
+
+# What the viewer renders live: a frame of at most 4K, and at most 2^28 pixel samples times area
+# samples (about a second of shadow rays here). A scene file may ask for more; `photometria
+# render` makes it. Past these, one frame would hold the viewer for minutes (nothing interrupts a
+# raster frame), or a mesh of 2 × 8192² triangles exhaust the memory.
+MAX_LIVE_PIXELS = 3840 * 2160
+MAX_LIVE_WORK = 1 << 28
+MAX_LIVE_SEGMENTS = 1024
+
+
+def live_budget(scene, path=None) -> None:
+    """Raise PhotometriaError (located at ``path``, the value just set) if ``scene`` is beyond
+    what the viewer renders live."""
+    from ..scene.lights import AreaLight
+    s = scene.render
+    pixels = s.width * s.height
+    if pixels > MAX_LIVE_PIXELS:
+        raise PhotometriaError(f"{path}: a {s.width}×{s.height} frame is too large to render live",
+                               f"at most {MAX_LIVE_PIXELS} pixels (3840×2160); photometria render makes "
+                               "larger images", key=path)
+    area = s.area_samples if any(isinstance(li, AreaLight) for li in scene.lights) else 1
+    work = pixels * s.samples * area
+    if s.renderer == "raster" and work > MAX_LIVE_WORK:
+        raise PhotometriaError(f"{path}: {s.width}×{s.height} pixels × {s.samples} samples"
+                               + (f" × {area} area samples" if area > 1 else "") + " is too much to render live",
+                               f"at most {MAX_LIVE_WORK} in all; photometria render makes it", key=path)
+    for i, obj in enumerate(scene.objects):
+        n = (obj.params or {}).get("segments", 0) if obj.shape is not None else 0
+        if n > MAX_LIVE_SEGMENTS:
+            raise PhotometriaError(f"objects.{i}.segments = {n} is too many to render live",
+                                   f"at most {MAX_LIVE_SEGMENTS}; photometria render takes more",
+                                   key=f"objects.{i}.segments")
 
 
 def _finite(value, name) -> float:
