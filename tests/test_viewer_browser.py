@@ -298,8 +298,12 @@ def test_dragging_orbits_and_the_wheel_zooms(fresh):
     assert pos[0] < 0  # dragged right: the eye went left around the target
     fresh.mouse.move(cx, cy)
     fresh.mouse.wheel(0, 200)
-    fresh.wait_for_function(f"Math.abs(JSON.parse(document.querySelector('[data-param=\"camera.position\"] "
-                            f"input.typed').value)[2] - {pos[2]}) > 1e-6", timeout=TIMEOUT)
+    # The controls take new values every 100 ms: wait for the zoomed distance itself.
+    target = dist * math.exp(0.2)
+    fresh.wait_for_function(f"""(() => {{ const p = JSON.parse(document.querySelector('[data-param="camera.position"] '
+                            + 'input.typed').value), t = {list(cam.look_at)};
+                            return Math.abs(Math.hypot(p[0] - t[0], p[1] - t[1], p[2] - t[2]) - {target}) < 1e-6; }})()""",
+                            timeout=TIMEOUT)
     zoomed = json.loads(fresh.locator('[data-param="camera.position"] input.typed').input_value())
     assert np.linalg.norm(np.subtract(zoomed, cam.look_at)) == pytest.approx(dist * math.exp(0.2), rel=1e-6)
 
