@@ -713,5 +713,10 @@ def test_the_live_budget_counts_pixels_samples_and_area_samples():
     assert 1920 * 1080 * 256 > MAX_LIVE_WORK
     with pytest.raises(PhotometriaError, match="× 256 area samples"):
         live_budget(area.with_values({"render.area_samples": 256}), "render.area_samples")
+    # A scene that is beyond it as opened stays usable: only a change may not go further.
+    big = scene.with_values({"render.samples": 256})
+    live_budget(big.with_values({"lights.0.intensity": 2.0}), "lights.0.intensity", before=big)
+    with pytest.raises(PhotometriaError, match="too large to render live"):
+        live_budget(big.with_values({"render.width": 3841, "render.height": 2160}), "render.width", before=big)
     # The path tracer renders a pass at a time: its spp is no limit.
     live_budget(scene.with_values({"render.renderer": "path", "render.spp": 1 << 20}))

@@ -279,12 +279,13 @@ class Engine:
             raise self._unknown_path(path)
         left = self.sides["a"]
         old = self._all_paths()[path]
+        before = left.scene
         left.set(path, a)
         try:
-            live_budget(left.scene, path)
+            live_budget(left.scene, path, before)
             right = self._factory(left.scene)
             right.set(path, b)
-            live_budget(right.scene, path)
+            live_budget(right.scene, path, before)
         except PhotometriaError:
             left.set(path, old)
             raise
@@ -386,9 +387,10 @@ class Engine:
             done = []
             try:
                 for side in targets:
+                    before = self.sides[side].scene
                     self.sides[side].set(path, value)
                     done.append(side)
-                    live_budget(self.sides[side].scene, path)
+                    live_budget(self.sides[side].scene, path, before)
             except Exception as e:  # noqa: BLE001 - a value the checks did not foresee must not split the sides
                 for side in done:  # all sides or none
                     self.sides[side].set(path, old)
@@ -529,28 +531,39 @@ MAX_LIVE_WORK = 1 << 28
 MAX_LIVE_SEGMENTS = 1024
 
 
-def live_budget(scene, path=None) -> None:
+def live_budget(scene, path=None, before=None) -> None:
     """Raise PhotometriaError (located at ``path``, the value just set) if ``scene`` is beyond
-    what the viewer renders live."""
+    what the viewer renders live, in a way ``before`` (the scene before the change) was not: a
+    scene opened as it is beyond it stays usable, only a change may not go further."""
+    old = {rule for rule, _ in _over_budget(before, path)} if before is not None else set()
+    for rule, error in _over_budget(scene, path):
+        if rule not in old:
+            raise error
+
+
+def _over_budget(scene, path):
+    """(rule, PhotometriaError) for each way ``scene`` is beyond a live frame."""
     from ..scene.lights import AreaLight
+    out = []
     s = scene.render
     pixels = s.width * s.height
     if pixels > MAX_LIVE_PIXELS:
-        raise PhotometriaError(f"{path}: a {s.width}×{s.height} frame is too large to render live",
-                               f"at most {MAX_LIVE_PIXELS} pixels (3840×2160); photometria render makes "
-                               "larger images", key=path)
+        out.append(("pixels", PhotometriaError(
+            f"{path}: a {s.width}×{s.height} frame is too large to render live",
+            f"at most {MAX_LIVE_PIXELS} pixels (3840×2160); photometria render makes larger images", key=path)))
     area = s.area_samples if any(isinstance(li, AreaLight) for li in scene.lights) else 1
-    work = pixels * s.samples * area
-    if s.renderer == "raster" and work > MAX_LIVE_WORK:
-        raise PhotometriaError(f"{path}: {s.width}×{s.height} pixels × {s.samples} samples"
-                               + (f" × {area} area samples" if area > 1 else "") + " is too much to render live",
-                               f"at most {MAX_LIVE_WORK} in all; photometria render makes it", key=path)
+    if s.renderer == "raster" and pixels * s.samples * area > MAX_LIVE_WORK:
+        out.append(("work", PhotometriaError(
+            f"{path}: {s.width}×{s.height} pixels × {s.samples} samples"
+            + (f" × {area} area samples" if area > 1 else "") + " is too much to render live",
+            f"at most {MAX_LIVE_WORK} in all; photometria render makes it", key=path)))
     for i, obj in enumerate(scene.objects):
         n = (obj.params or {}).get("segments", 0) if obj.shape is not None else 0
         if n > MAX_LIVE_SEGMENTS:
-            raise PhotometriaError(f"objects.{i}.segments = {n} is too many to render live",
-                                   f"at most {MAX_LIVE_SEGMENTS}; photometria render takes more",
-                                   key=f"objects.{i}.segments")
+            out.append((f"segments {i}", PhotometriaError(
+                f"objects.{i}.segments = {n} is too many to render live",
+                f"at most {MAX_LIVE_SEGMENTS}; photometria render takes more", key=f"objects.{i}.segments")))
+    return out
 
 
 def _finite(value, name) -> float:
