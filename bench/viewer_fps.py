@@ -13,7 +13,9 @@ the frame. It reports, per frame format (raw RGBA and JPEG):
   time to take is dropped on the server, never queued);
 - where the two cores went: CPU seconds per second of dragging of the viewer (render threads,
   event loop), of Chromium (all its processes) and of this harness (this script, and with
-  ``--playwright`` Playwright's driver), read from /proc.
+  ``--playwright`` Playwright's driver), read from /proc; and the CPU time per frame drawn, with
+  the frame rate it would allow on two idle cores (a machine shared with other programs cuts
+  frames/s far more than it inflates CPU time).
 
 Chromium is driven by ``bench/devtools.py``, a minimal DevTools client, not by Playwright:
 Playwright reports every WebSocket frame the page receives to its driver (see that module), a
@@ -173,19 +175,12 @@ class _PlaywrightPage:
         self.p.select_option("#format", fmt)
 
 
-def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
-    """Drag across the canvas for ``seconds``; returns (frames drawn, latencies ms, headers,
-    seconds, input events, frames received, frames rendered, CPU seconds by role)."""
-    box = page.box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.down(cx, cy)
-    before = page.evaluate(STATS_BEFORE)
-    cpu0 = cpu_by_role(server_pid)
-    t0 = time.perf_counter()
+def _sweep(page, cx, cy, width, t0, seconds, hz):
+    """Mouse moves to and fro across the middle of the image at ``hz``; returns (moves, last x)."""
     x, step, moves, due = cx, 3, 0, t0
     while time.perf_counter() - t0 < seconds:
         x += step
-        if abs(x - cx) > box["width"] / 3:
+        if abs(x - cx) > width / 3:
             step = -step
         page.move(x, cy)
         moves += 1
@@ -196,6 +191,19 @@ def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
         else:
             due = time.perf_counter()  # behind: a mouse does not make up for lost time
     page.settle()
+    return moves, x
+
+
+def drive(page, seconds: float, server_pid: int, hz: float = 125.0):
+    """Drag across the canvas for ``seconds``; returns (frames drawn, latencies ms, headers,
+    seconds, input events, frames received, frames rendered, CPU seconds by role)."""
+    box = page.box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.down(cx, cy)
+    before = page.evaluate(STATS_BEFORE)
+    cpu0 = cpu_by_role(server_pid)
+    t0 = time.perf_counter()
+    moves, x = _sweep(page, cx, cy, box["width"], t0, seconds, hz)
     elapsed = time.perf_counter() - t0
     cpu1 = cpu_by_role(server_pid)
     page.up(x, cy)
@@ -224,12 +232,18 @@ def baseline(seconds: float):
     from photometria.viewer.orbit import orbit
     r = pm.Renderer(demo_scene())
     r.render()  # compile / warm up
-    n, t0 = 0, time.perf_counter()
+    n, t0, c0 = 0, time.perf_counter(), _own_cpu()
     while time.perf_counter() - t0 < seconds:
         r.set("camera.position", orbit(r.scene.camera, 6, 0))
         r.render()
         n += 1
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), (_own_cpu() - c0) / n
+
+
+def _own_cpu() -> float:
+    import resource
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
 
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update"]
@@ -296,16 +310,29 @@ def main(argv=None):
     if args.playwright:
         runs["mouse events from Playwright (its driver is sent every frame)"] = viewer(with_playwright)
     bases.append(baseline(args.seconds / 2))
-    base = statistics.mean(bases)
+    base = statistics.mean(b[0] for b in bases)
+    base_cpu = statistics.mean(b[1] for b in bases)
 
     print(f"photometria view, demo scene 640×480 raster, Chromium headless, {args.seconds:g} s of dragging per format")
     for title, results in runs.items():
         report(title + ":", results)
     print(f"  baseline, same orbit in-process (Renderer.render alone): {base:5.1f} frames/s "
-          f"(before {bases[0]:.1f}, after {bases[1]:.1f})")
+          f"(before {bases[0][0]:.1f}, after {bases[1][0]:.1f}), {1000 * base_cpu:.0f} ms CPU a frame")
     for title, results in runs.items():
         for fmt, (fps, *_rest) in results.items():
             print(f"  {fmt}: viewer / baseline = {fps / base:.2f} ({title.split(',')[0]})")
+    # CPU time per frame drawn, all of it (the mouse's too), during the drag: on two idle cores
+    # N ms of it allow at most 2000/N frames a second. Load from other programs inflates CPU
+    # time less than it cuts frames/s, so this stays a (conservative) bound on a shared machine.
+    print("  CPU time per frame drawn during the drag, and the frame rate it allows on 2 idle cores:")
+    print(f"    baseline: {1000 * base_cpu:5.1f} ms → ≤ {2 / base_cpu:4.1f} frames/s")
+    for title, results in runs.items():
+        for fmt, (fps, lat, hdr, rate, received, rendered, drawn, cpu) in results.items():
+            per = {k: v / fps for k, v in cpu.items()}
+            total = sum(per.values())
+            print(f"    {fmt} ({title.split(',')[0]}): viewer {1000 * per['viewer']:5.1f} + Chromium "
+                  f"{1000 * per['chromium']:5.1f} + harness {1000 * per['harness']:4.1f} = {1000 * total:5.1f} ms "
+                  f"→ ≤ {2 / total:4.1f} frames/s, {base_cpu / total:.2f} of the baseline's")
     load = os.getloadavg()
     print(f"  load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
