@@ -23,7 +23,7 @@ from ..shading.records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FA
                                L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
                                M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
                                REFLECTION_CLASSIC)
-from .shade import phong_point
+from .shade import phong_interpolate, phong_orient
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
 
@@ -139,9 +139,16 @@ def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, mater
                                 o[j, i, d] = 0.0
             continue
         # Shading points, then materials, each in a loop of its own (branch-free: SIMD lanes).
+        # (phong_point in two loops: the gathers, then the arithmetic over arrays.)
         for k in range(n):
-            x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn = phong_point(TRI[k], B1[k], B2[k], F, P, N, NG, eye, fwd, ortho)
+            t = TRI[k]
+            x0, x1, x2, n0, n1, n2 = phong_interpolate(t, B1[k], B2[k], F, P, N)
             X0[k] = x0; X1[k] = x1; X2[k] = x2
+            N0[k] = n0; N1[k] = n1; N2[k] = n2
+            V0[k] = NG[t, 0]; V1[k] = NG[t, 1]; V2[k] = NG[t, 2]
+        for k in range(n):
+            n0, n1, n2, v0, v1, v2, sgn = phong_orient(X0[k], X1[k], X2[k], N0[k], N1[k], N2[k], V0[k], V1[k], V2[k],
+                                                       eye, fwd, ortho)
             N0[k] = n0; N1[k] = n1; N2[k] = n2
             V0[k] = v0; V1[k] = v1; V2[k] = v2
         p_bits = 0

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..shading.local import shade_points_chunk
-from ..shading.records import M_KD, REFLECTION_NORMALIZED
+from ..shading.records import M_KD, REFLECTION_NORMALIZED, SHADING_GOURAUD
 from .area import shade_area_lights
 from .parallel import run_chunks
 from .shade import assign_points, fill_points, point_textures
@@ -23,15 +23,15 @@ def place_points(cs, g, phong_points: bool):
     materials and kd-texture colours of each point (see ``shade.py``). ``explain`` uses it too, so
     that a picked pixel's points are the very ones its frame lit."""
     placed = _place(cs, g, phong_points)
-    return placed + (_point_textures(cs, g, placed),)
+    return placed[:8] + (_point_textures(cs, g, placed),)
 
 
 def _place(cs, g, phong_points):
     cam = cs.camera
     P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
-    sample_point, tri_point, vert_point, vert_material, n_points = assign_points(
+    sample_point, tri_point, vert_point, vert_material, n_points, VV = assign_points(
         g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
-        phong_points)
+        phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)))
     X = np.empty((n_points, 3))
     NS = np.empty((n_points, 3))
     NO = np.empty((n_points, 3))
@@ -39,11 +39,11 @@ def _place(cs, g, phong_points):
     pmat = np.empty(n_points, dtype=np.int32)
     fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
                 cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
-    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat
+    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat, VV
 
 
 def _point_textures(cs, g, placed):
-    sample_point, tri_point, vert_point, X, _, _, _, pmat = placed
+    sample_point, tri_point, vert_point, X, _, _, _, pmat, _ = placed
     n_points = X.shape[0]
     if any(m.kd_texture is not None for m in cs.material_list):
         ptex = np.empty((n_points, 3))
@@ -56,9 +56,10 @@ def _point_textures(cs, g, placed):
 def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, threads: int, tick, reuse=None):
     """Number, place and light the shading points of the G-buffer ``g``.
 
-    Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo) for ``resolve``:
+    Returns (sample_point, tri_point, vert_point, terms, NS, X, albedo, VV) for ``resolve``:
     sample_point (H, W, S) is −1 for samples lit in resolve (all Phong samples unless
-    ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance.
+    ``phong_points``); terms (P, 12) are each point's ambient, diffuse, specular and illuminance;
+    VV the view vectors at the vertices (``shade.assign_points``).
     ``reuse``: the session's namespace for this G-buffer's points and shadow answers
     (``frame_cache.points_cache``), or None.
     """
@@ -68,7 +69,7 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
         placed = _place(cs, g, phong_points)
         if reuse is not None:
             reuse.placed = placed
-    sample_point, tri_point, vert_point, X, NS, NO, V, pmat = placed
+    sample_point, tri_point, vert_point, X, NS, NO, V, pmat, VV = placed
     ptex = _point_textures(cs, g, placed)
     n_points = X.shape[0]
     tick("shading points")
@@ -97,4 +98,4 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
     if n_points == 0:
         # resolve indexes these only through points; keep them non-empty for its signature
         terms, NS, X, albedo = np.zeros((1, 12)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3))
-    return sample_point, tri_point, vert_point, terms, NS, X, np.ascontiguousarray(albedo)
+    return sample_point, tri_point, vert_point, terms, NS, X, np.ascontiguousarray(albedo), VV

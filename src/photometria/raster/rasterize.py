@@ -304,6 +304,10 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
             g_key[j, :, :] = -np.inf
     n_tris = F.shape[0]
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
+    # Whose band is it: a table, not an integer division per triangle (a million of them).
+    mine = np.zeros(n_bands, dtype=np.bool_)
+    for band in range(chunk, n_bands, n_chunks):
+        mine[band] = True
     for t in range(n_tris):
         i0 = box[t, 0]
         if i0 < 0:
@@ -311,7 +315,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
         j0 = box[t, 2]
         j1 = box[t, 3]
         for band in range(j0 // BAND, j1 // BAND + 1):
-            if band % n_chunks != chunk:
+            if not mine[band]:
                 continue
             a = F[t, 0]
             b = F[t, 1]
@@ -330,7 +334,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
         j0 = piece_box[q, 2]
         j1 = piece_box[q, 3]
         for band in range(j0 // BAND, j1 // BAND + 1):
-            if band % n_chunks != chunk:
+            if not mine[band]:
                 continue
             _draw(piece_tri[q], q, piece_x[q, 0], piece_y[q, 0], piece_x[q, 1], piece_y[q, 1],
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],

@@ -52,14 +52,14 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
     if needs_points:
         from .points import shading_points
-        sample_point, tri_point, vert_point, terms, NS, X, albedo = shading_points(
+        sample_point, tri_point, vert_point, terms, NS, X, albedo, VV = shading_points(
             cs, ray_scene, g, phong_points, reflection, threads, tick, reuse=points_cache(state, cs, view, phong_points))
     else:
         sample_point = np.full((1, 1, 1), -1, dtype=np.int64)
         tri_point = np.zeros(1, dtype=np.int64)
         vert_point = np.zeros((1, 2), dtype=np.int64)
         terms = np.zeros((1, 12))
-        NS = X = albedo = np.zeros((1, 3))
+        NS = X = albedo = VV = np.zeros((1, 3))
         tick("shading points")
         tick("shadows")
 
@@ -97,7 +97,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, vis,
                       inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
                       cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic,
-                      background, rgb, chans, depth, want)
+                      background, rgb, chans, depth, want, VV)
 
     run_chunks(chunk, n_chunks, threads)
     if commit is not None:

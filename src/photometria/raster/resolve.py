@@ -20,7 +20,7 @@ from numba import njit
 from ..shading.area import emitted_cosine_at
 from ..shading.local import shade_sample
 from ..shading.records import A_RADIANCE, LIGHT_COLS, M_KD, MATERIAL_COLS, SHADING_FLAT, SHADING_PHONG
-from .shade import gouraud_side, phong_point
+from .shade import gouraud_side, phong_point, vertex_side
 
 # Indices of the resolve output channels; the renderer names them. ``want`` has one flag per
 # channel and one more for depth.
@@ -67,7 +67,7 @@ def _point_radiance(q, terms, NS, albedo, want_aovs, acc):
 def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_material, materials, lights,
                   reflection, ca, vis, has_vis, sample_point, tri_point, vert_point, terms, NS,
                   X, albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
-                  want):
+                  want, VV):
     """Rows j0 … j1−1 of ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of (H, W, 3) arrays in
     AOV_CHANNELS order) and ``depth`` (H, W: mean distance along the camera ray over samples that
     hit, +inf if none); ``want`` says which AOVs to write (the others may be 1×1 placeholders).
@@ -76,7 +76,8 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
     by ``shade_sample``; where ``has_vis``, light l is hidden from sample s of pixel (i, j)
     where vis[l, j, i·S + s] == 0 (``shadows.trace_phong_shadows``). Other samples read ``terms`` (P, 12) of their shading points, and ``NS``, ``X``,
     ``albedo`` (P, 3) for the AOVs. An emitter seen from its emitting side adds its radiance (the
-    ``emission`` AOV).
+    ``emission`` AOV). ``VV`` (V, 3): the view vector at each vertex (``shade.assign_points``), or
+    a 1×3 placeholder to compute a Gouraud corner's side here.
     """
     H, W, S = g_tri.shape
     L = lights.shape[0]
@@ -87,6 +88,7 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
             want_aovs = True
     want_depth = want[7]
     per_sample_points = sample_point.shape[0] == H
+    vertex_views = VV.shape[0] == P.shape[0] and P.shape[0] > 1
     wv = np.ones(max(L, 1))  # one sample's visibility of each light
     acc = np.zeros(21)
     for j in range(j0, j1):
@@ -149,9 +151,14 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                     c1 += r1
                     c2 += r2
                 else:
-                    qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
-                    qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]
-                    qc = vert_point[c, gouraud_side(P, F, NG, t, 2, eye, fwd, ortho)]
+                    if vertex_views:
+                        qa = vert_point[a, vertex_side(NG, t, VV, a)]
+                        qb = vert_point[b, vertex_side(NG, t, VV, b)]
+                        qc = vert_point[c, vertex_side(NG, t, VV, c)]
+                    else:
+                        qa = vert_point[a, gouraud_side(P, F, NG, t, 0, eye, fwd, ortho)]
+                        qb = vert_point[b, gouraud_side(P, F, NG, t, 1, eye, fwd, ortho)]
+                        qc = vert_point[c, gouraud_side(P, F, NG, t, 2, eye, fwd, ortho)]
                     for k in range(9):
                         g = b0 * terms[qa, k] + b1 * terms[qb, k] + b2 * terms[qc, k]
                         if k % 3 == 0:
@@ -204,4 +211,4 @@ def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X
     shade_resolve(0, g_tri.shape[0], g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, np.zeros(max(n_tris, 1), np.int32),
                   np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), np.ones((1, 1, 1), np.uint8),
                   False, sample_point, tri_point, vert_point, terms, NS, X, albedo, tri_light,
-                  area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want)
+                  area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want, np.zeros((1, 3)))

@@ -44,10 +44,9 @@ def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def phong_point(t, b1, b2, F, P, N, NG, eye, fwd, ortho):
-    """A Phong sample's shading point: position x, the interpolated and renormalized normal n
-    turned toward the eye (the face normal where the interpolation vanishes), the view vector v
-    and the side sgn (−1 where the triangle faces away: n and the offset normal sgn·NG flip)."""
+def phong_interpolate(t, b1, b2, F, P, N):
+    """A Phong sample's position x and interpolated (not yet unit) normal, from its triangle t and
+    barycentrics (b1, b2): the gathering half of ``phong_point``."""
     b0 = 1.0 - b1 - b2
     a = F[t, 0]
     b = F[t, 1]
@@ -58,29 +57,57 @@ def phong_point(t, b1, b2, F, P, N, NG, eye, fwd, ortho):
     n0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
     n1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
     n2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+    return x0, x1, x2, n0, n1, n2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def phong_orient(x0, x1, x2, n0, n1, n2, g0, g1, g2, eye, fwd, ortho):
+    """The arithmetic half of ``phong_point`` (no memory reads but the camera's): the normal n
+    renormalized (the face normal g where it vanishes) and turned toward the eye, the view
+    vector v and the side sgn. Returns (n0, n1, n2, v0, v1, v2, sgn)."""
     ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    g0 = NG[t, 0]
-    g1 = NG[t, 1]
-    g2 = NG[t, 2]
     if ln > 0.0:
         n0 /= ln; n1 /= ln; n2 /= ln
     else:
         n0 = g0; n1 = g1; n2 = g2
     v0, v1, v2 = view_vector(x0, x1, x2, eye, fwd, ortho)
     sgn = 1.0 if g0 * v0 + g1 * v1 + g2 * v2 >= 0.0 else -1.0
-    return x0, x1, x2, sgn * n0, sgn * n1, sgn * n2, v0, v1, v2, sgn
+    return sgn * n0, sgn * n1, sgn * n2, v0, v1, v2, sgn
+
+
+@njit(cache=True, nogil=True, inline="always")
+def phong_point(t, b1, b2, F, P, N, NG, eye, fwd, ortho):
+    """A Phong sample's shading point: position x, the interpolated and renormalized normal n
+    turned toward the eye (the face normal where the interpolation vanishes), the view vector v
+    and the side sgn (−1 where the triangle faces away: n and the offset normal sgn·NG flip)."""
+    x0, x1, x2, n0, n1, n2 = phong_interpolate(t, b1, b2, F, P, N)
+    n0, n1, n2, v0, v1, v2, sgn = phong_orient(x0, x1, x2, n0, n1, n2, NG[t, 0], NG[t, 1], NG[t, 2], eye, fwd, ortho)
+    return x0, x1, x2, n0, n1, n2, v0, v1, v2, sgn
+
+
+@njit(cache=True, nogil=True, inline="always")
+def vertex_side(NG, t, VV, k):
+    """``gouraud_side`` with the view vector at vertex k given: VV[k] = view_vector(P[k])."""
+    return 1 if NG[t, 0] * VV[k, 0] + NG[t, 1] * VV[k, 1] + NG[t, 2] * VV[k, 2] < 0.0 else 0
 
 
 @njit(cache=True)
-def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts, phong_points):
+def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts, phong_points, gouraud):
     """Number the shading points: per flat triangle, per (vertex, side) for Gouraud, and per Phong
-    sample if ``phong_points`` (else their sample_point stays −1: they are lit in resolve)."""
+    sample if ``phong_points`` (else sample_point is a 1×1×1 placeholder of −1: they are lit in
+    resolve). Also returns VV (V, 3), the view vector at every vertex where ``gouraud`` (a
+    1×3 placeholder otherwise), which decides a Gouraud corner's side (``vertex_side``)."""
     H, W, S = g_tri.shape
     n_tris = F.shape[0]
-    sample_point = np.full((H, W, S), -1, dtype=np.int64)
+    sample_point = np.full((H, W, S) if phong_points else (1, 1, 1), -1, dtype=np.int64)
     tri_point = np.full(n_tris, -1, dtype=np.int64)
     vert_point = np.full((n_verts, 2), -1, dtype=np.int64)
     vert_material = np.zeros(n_verts, dtype=np.int32)
+    VV = np.zeros((n_verts if gouraud else 1, 3))
+    if gouraud:
+        for k in range(n_verts):
+            v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
+            VV[k, 0] = v0; VV[k, 1] = v1; VV[k, 2] = v2
     n = 0
     for j in range(H):
         for i in range(W):
@@ -99,20 +126,20 @@ def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n
                         n += 1
                 else:
                     for c in range(3):
-                        side = gouraud_side(P, F, NG, t, c, eye, fwd, ortho)
                         k = F[t, c]
+                        side = vertex_side(NG, t, VV, k)
                         if vert_point[k, side] < 0:
                             vert_point[k, side] = n
                             vert_material[k] = tri_material[t]
                             n += 1
-    return sample_point, tri_point, vert_point, vert_material, n
+    return sample_point, tri_point, vert_point, vert_material, n, VV
 
 
 @njit(cache=True, parallel=True)
 def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG, tri_material,
                 eye, fwd, ortho, X, NS, NO, V, pmat):
     """Position X, shading normal NS, offset normal NO (for shadow rays), view V and material of each point."""
-    H, W, S = g_tri.shape
+    H, W, S = sample_point.shape
     # Phong: per sample.
     for j in prange(H):
         for i in range(W):
@@ -167,7 +194,7 @@ def point_textures(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, F, UV
     ptex[:] = 1.0
     if tex_info.shape[0] == 0:
         return
-    H, W, S = g_tri.shape
+    H, W, S = sample_point.shape
     for j in prange(H):
         for i in range(W):
             for s in range(S):
