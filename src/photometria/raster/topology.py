@@ -14,6 +14,36 @@ meshes, planes, a box the camera is inside).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def smallest_connected(n, e0, e1):
+    """label[x] = the smallest node connected to x by the edges (e0[k], e1[k]), nodes 0 … n−1.
+
+    Union–find with path halving, the larger root always linked below the smaller one, so that
+    every root is the smallest node of its set: a few operations per edge (the pieces of a
+    million-triangle mesh in tens of milliseconds)."""
+    parent = np.arange(n)
+    for k in range(e0.shape[0]):
+        a = e0[k]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        b = e1[k]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a < b:
+            parent[b] = a
+        elif b < a:
+            parent[a] = b
+    for x in range(n):
+        r = x
+        while parent[r] != r:
+            r = parent[r]
+        parent[x] = r
+    return parent
 
 
 def closed_components(P: np.ndarray, F: np.ndarray):
@@ -40,27 +70,9 @@ def closed_components(P: np.ndarray, F: np.ndarray):
     pos_c = np.minimum(pos, sc.shape[0] - 1)
     paired = sc[pos_c] == rev
     degenerate = a == b
-    # Components of the triangles through shared (welded) vertices, by label propagation
-    # with pointer jumping (each round halves the remaining distances).
-    label = np.arange(nw, dtype=np.int64)
-    e0 = np.concatenate([Fw[:, 0], Fw[:, 1]])
-    e1 = np.concatenate([Fw[:, 1], Fw[:, 2]])
-    for _ in range(200):
-        m = np.minimum(label[e0], label[e1])
-        new = label.copy()
-        np.minimum.at(new, e0, m)
-        np.minimum.at(new, e1, m)
-        new = new[new]
-        while True:
-            nxt = new[new]
-            if np.array_equal(nxt, new):
-                break
-            new = nxt
-        if np.array_equal(new, label):
-            break
-        label = new
-    else:  # did not converge: claim nothing is closed
-        return np.zeros(M, np.int64), np.zeros(V, np.int64), np.zeros(1, bool)
+    # Components of the triangles through shared (welded) vertices: each welded vertex labelled
+    # with the smallest vertex of its piece (union–find).
+    label = smallest_connected(nw, np.concatenate([Fw[:, 0], Fw[:, 1]]), np.concatenate([Fw[:, 1], Fw[:, 2]]))
     _, comp_of_weld = np.unique(label, return_inverse=True)
     comp_of_weld = comp_of_weld.reshape(-1)
     tri_comp = comp_of_weld[Fw[:, 0]]
