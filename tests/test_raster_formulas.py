@@ -332,3 +332,21 @@ def test_albedo_depth_normal_aovs():
     for name in ("ambient", "diffuse", "specular", "illuminance", "normal", "albedo"):
         assert image.aovs[name].shape == (H, W, 3) and image.aovs[name].dtype == np.float32, name
     assert image.rgb.shape == (H, W, 3) and image.rgb.dtype == np.float32
+
+
+def test_closed_pieces_and_their_smallest_vertices():
+    """raster/topology.py: pieces through shared vertices; closed = watertight, consistently
+    wound, outward (positive volume). Three tetrahedra (outward, inward, one face missing) and
+    a lone triangle."""
+    from photometria.raster.topology import closed_components, smallest_connected
+
+    np.testing.assert_array_equal(smallest_connected(6, np.array([4, 1, 5]), np.array([2, 4, 3])),
+                                  [0, 1, 1, 3, 1, 3])
+    tet_p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+    tet_f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    P = np.concatenate([tet_p, tet_p + 3.0, tet_p + 6.0, tet_p[:3] + 9.0])
+    F = np.concatenate([tet_f, tet_f[:, ::-1] + 4, tet_f[:3] + 8, [[12, 13, 14]]]).astype(np.int32)
+    tri_comp, vert_comp, closed = closed_components(P, F)
+    np.testing.assert_array_equal(tri_comp, [0] * 4 + [1] * 4 + [2] * 3 + [3])
+    np.testing.assert_array_equal(vert_comp, [0] * 4 + [1] * 4 + [2] * 4 + [3] * 3)
+    np.testing.assert_array_equal(closed, [True, False, False, False])
