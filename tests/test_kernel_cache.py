@@ -175,11 +175,16 @@ RENDER = textwrap.dedent("""
 
     event.register("numba:compile", Count())
     photometria.render(demo_scene())
-    print(json.dumps({"compiled": compiled, "seconds": time.perf_counter() - t0}))
+    demo = time.perf_counter() - t0
+    # The first area-light and path-traced renders (the scenes are the warm-up's, the sizes not).
+    from photometria.warmup import area_scene
+    photometria.render(area_scene(), width=64, height=48, area_samples=8)
+    photometria.render(demo_scene(), width=64, height=48, renderer="path", spp=2)
+    print(json.dumps({"compiled": compiled, "demo_seconds": demo}))
 """)
 
 
-def test_an_installed_wheel_renders_the_demo_without_compiling(tmp_path):
+def test_an_installed_wheel_renders_without_compiling(tmp_path):
     if not _installed_with_kernels():
         if os.environ.get("PHOTOMETRIA_REQUIRE_PREBUILT") == "1":
             pytest.fail(f"photometria at {kernel_cache.PACKAGE} has no prebuilt kernel cache "
@@ -192,3 +197,33 @@ def test_an_installed_wheel_renders_the_demo_without_compiling(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["compiled"] == [], f"compiled at first render: {result['compiled']}"
+
+
+def test_the_locator_is_registered_when_numba_is_imported_later(tmp_path):
+    pkg = _fake_package(tmp_path)
+    code = textwrap.dedent(f"""
+        import sys
+        from pathlib import Path
+        from photometria import kernel_cache
+        assert "numba" not in sys.modules  # import photometria does not import numba
+        kernel_cache.PACKAGE = Path({str(pkg)!r})
+        kernel_cache.install()
+        assert "numba" not in sys.modules
+        import numba
+        from numba.core import caching
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        assert impl._locator_classes[0] is kernel_cache.locator_class(), impl._locator_classes
+        print("ok")
+    """)
+    env = {k: v for k, v in os.environ.items() if k != kernel_cache.DISABLE_ENV}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-3000:]
+
+
+def test_every_warmup_case_runs():
+    # The wheel's build runs these; one that breaks (an API change) would leave its kernels to
+    # compile on first use, and the build would only say so in pip's verbose output.
+    import io
+    from photometria import warmup
+    log = io.StringIO()
+    assert warmup.run(stream=log) == 0, log.getvalue()[-5000:]
