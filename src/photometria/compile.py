@@ -19,7 +19,7 @@ from .shading.lights.area import AreaLightBuilder, _AreaMesh
 from .scene import AreaLight, Scene
 from .scene.material import Material
 from .shading import records as R
-from .shading.models import model_module
+from .shading.models import REGISTRY, model_module
 from .shading.texture import pack_textures
 
 
@@ -76,8 +76,8 @@ class CompiledScene:
 def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.ndarray:
     """A material record; ``kd_texture`` is the row of ``tex_info`` of its texture (−1: none)."""
     row = np.zeros(R.MATERIAL_COLS)
-    model = model_module(model_override or m.model)
-    row[R.M_MODEL] = model.CODE
+    name = model_override or m.model
+    row[R.M_MODEL] = REGISTRY[name].code
     row[R.M_KA:R.M_KA + 3] = m.ka
     row[R.M_KD:R.M_KD + 3] = m.kd
     row[R.M_KS:R.M_KS + 3] = m.ks
@@ -87,7 +87,7 @@ def pack_material(m: Material, model_override=None, kd_texture: int = -1) -> np.
     row[R.M_TWO_SIDED] = 1.0 if m.two_sided else 0.0
     row[R.M_KD_TEXTURE] = kd_texture
     row[R.M_KA_TEXTURED] = 1.0 if kd_texture >= 0 and tuple(m.ka) == tuple(m.kd) else 0.0
-    row[R.M_PARAM:R.M_PARAM + 2] = model.pack(m)
+    row[R.M_PARAM:R.M_PARAM + 2] = model_module(name).pack(m)
     return row
 
 

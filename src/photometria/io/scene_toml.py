@@ -31,7 +31,7 @@ from ..errors import PhotometriaError, did_you_mean, warn
 from ..scene import (AmbientLight, Camera, Material, Object, RenderSettings, Scene)
 from ..scene._checks import choice
 from ..scene.lights import LIGHT_TYPES
-from ..shading.models import REGISTRY, all_params
+from ..shading.models import REGISTRY, all_params, energy_sum
 from ..scene.objects import SHAPE_PARAMS, SHAPES
 
 __all__ = ["load_scene", "parse_scene"]
@@ -381,9 +381,9 @@ class _Loader:
         self.check_keys(t, path, MATERIAL_KEYS, "a material")
         m = self.build(Material, path, name=name, **t)
         # A key of another model (ks, p, roughness) does nothing for this one: say so, and whose it is.
-        idle = [k for k in all_params() if k in t and k not in REGISTRY[m.model].PARAMS]
+        idle = [k for k in all_params() if k in t and k not in REGISTRY[m.model].params]
         if idle:
-            users = [name for name, mod in REGISTRY.items() if any(k in mod.PARAMS for k in idle)]
+            users = [name for name, mod in REGISTRY.items() if any(k in mod.params for k in idle)]
             self.warn(path, f'{" and ".join(idle)} do{"es" if len(idle) == 1 else ""} '
                       f'nothing for model = "{m.model}" (they apply to ' + " and ".join(users) + ")",
                       at=(idle[0],))
@@ -393,7 +393,7 @@ class _Loader:
 
     def energy(self, path, m: Material):
         """Warn where a material reflects more than it receives under normalized reflection."""
-        what, total = REGISTRY[m.model].energy_sum(m)
+        what, total = energy_sum(m)
         if max(total) > 1 + 1e-9:  # kd = 0.6, ks = 0.4 must not warn for a rounding error
             self.warn(path, f"{what} > 1 is not energy-conserving under normalized reflection")
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from ..errors import PhotometriaError
-from ..shading.models import MODEL_NAMES, oren_nayar
+from ..shading.models import MODEL_NAMES
 from ._checks import boolean, choice, color, number
 
 MODELS = MODEL_NAMES  # "lambert", "phong", "blinn-phong", "oren-nayar": the registry of shading.models
@@ -45,8 +45,7 @@ class Material:
         s(self, "ka", self.kd if self.ka is None else color(self.ka, "ka"))
         s(self, "ks", color(self.ks, "ks"))
         s(self, "p", number(self.p, "p", lo=0))
-        s(self, "roughness", number(self.roughness, "roughness", lo=oren_nayar.ROUGHNESS_RANGE[0],
-                                    hi=oren_nayar.ROUGHNESS_RANGE[1]))
+        s(self, "roughness", number(self.roughness, "roughness", lo=0, hi=90))  # degrees (docs/models/oren-nayar.md)
         s(self, "emission", None if self.emission is None else color(self.emission, "emission"))
         s(self, "two_sided", boolean(self.two_sided, "two_sided"))
         if self.kd_texture is not None:

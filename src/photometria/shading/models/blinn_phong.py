@@ -14,23 +14,11 @@ import math
 from numba import njit
 
 from ...sampling.warps import cosine_power_dir, cosine_power_pdf, to_world
-from ..records import MODEL_BLINN_PHONG
 from ._lobes import positive_power
-
-NAME = "blinn-phong"
-CODE = MODEL_BLINN_PHONG
-PARAMS = ("ks", "p")
-RASTER_ROWS = True         # raster/phong.py's fast per-pixel kernel writes its sums itself
-SPECULAR = True
-DOC = "docs/models/blinn-phong.md"
 
 
 def pack(material) -> tuple:
     return 0.0, 0.0
-
-
-def energy_sum(material) -> tuple:
-    return "kd + ks", tuple(d + s for d, s in zip(material.kd, material.ks))
 
 
 @njit(cache=True, nogil=True, inline="always")

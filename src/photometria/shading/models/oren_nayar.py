@@ -21,16 +21,6 @@ import math
 
 from numba import njit
 
-from ..records import MODEL_OREN_NAYAR
-
-NAME = "oren-nayar"
-CODE = MODEL_OREN_NAYAR
-PARAMS = ("roughness",)
-SPECULAR = False
-RASTER_ROWS = False        # shaded through shading.local everywhere (raster/phong.py's kernel has no such term)
-DOC = "docs/models/oren-nayar.md"
-ROUGHNESS_RANGE = (0.0, 90.0)   # degrees
-
 
 def coefficients(roughness_deg: float) -> tuple:
     """(A, B) of the model for the slope deviation σ in degrees."""
@@ -41,10 +31,6 @@ def coefficients(roughness_deg: float) -> tuple:
 def pack(material) -> tuple:
     """The record constants (M_PARAM): A and B, computed once per material."""
     return coefficients(material.roughness)
-
-
-def energy_sum(material) -> tuple:
-    return "kd", tuple(material.kd)
 
 
 @njit(cache=True, nogil=True, inline="always")

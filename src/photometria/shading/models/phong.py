@@ -14,23 +14,11 @@ import math
 from numba import njit
 
 from ...sampling.warps import cosine_power_dir, cosine_power_pdf, mirror, to_world
-from ..records import MODEL_PHONG
 from ._lobes import positive_power
-
-NAME = "phong"
-CODE = MODEL_PHONG
-PARAMS = ("ks", "p")
-RASTER_ROWS = True         # raster/phong.py's fast per-pixel kernel writes its sums itself
-SPECULAR = True
-DOC = "docs/models/phong.md"
 
 
 def pack(material) -> tuple:
     return 0.0, 0.0
-
-
-def energy_sum(material) -> tuple:
-    return "kd + ks", tuple(d + s for d, s in zip(material.kd, material.ks))
 
 
 @njit(cache=True, nogil=True, inline="always")
