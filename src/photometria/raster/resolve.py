@@ -87,7 +87,8 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
         if want[c]:
             want_aovs = True
     want_depth = want[7]
-    per_sample_points = sample_point.shape[0] == H
+    # The full (H, W, S) table, not the (1, 1, 1) stand-in (which an image one pixel high would match).
+    per_sample_points = sample_point.shape[0] == H and sample_point.shape[1] == W and sample_point.shape[2] == S
     vertex_views = VV.shape[0] == P.shape[0] and P.shape[0] > 1
     wv = np.ones(max(L, 1))  # one sample's visibility of each light
     acc = np.zeros(21)
