@@ -84,7 +84,8 @@ def relative_folder(py_file) -> Path | None:
 
 def user_dir() -> Path:
     """Where the kernels go when the package folder is read-only: numba's cache folder
-    (``NUMBA_CACHE_DIR``, else the user's cache), one subfolder per installed package."""
+    (``NUMBA_CACHE_DIR``, else the user's cache), one subfolder per installed package and
+    version of its sources (so that an upgraded package is seeded from its own prebuilt files)."""
     from numba.core import config
     if config.CACHE_DIR:
         base = Path(config.CACHE_DIR)
@@ -92,7 +93,7 @@ def user_dir() -> Path:
         from numba.misc.appdirs import AppDirs
         base = Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
     from .version import __version__
-    tag = hashlib.sha1(str(PACKAGE).encode()).hexdigest()[:12]
+    tag = hashlib.sha1(f"{PACKAGE}\0{package_hash(PACKAGE)}".encode()).hexdigest()[:12]
     return base / f"photometria-{__version__}-{tag}"
 
 
