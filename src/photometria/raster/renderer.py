@@ -15,8 +15,9 @@ from .samples import pixel_sample_offsets
 # The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
 RASTER_AOVS = AOV_CHANNELS + ("depth",)
 
-# Rows per chunk of the shading pass aim at this many samples: the chunk's shadow rays then fit
-# in a few MB of scratch, and there are enough chunks to keep every thread busy.
+# Rows per chunk of the shading pass aim at this many samples: a chunk's rows of samples stay in
+# the caches between its shadow rays and its shading, and there are enough chunks to keep every
+# thread busy.
 CHUNK_SAMPLES = 1 << 15
 
 
@@ -40,6 +41,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     view = view_key(cs, W, H, sample_off)
     g = reused_gbuffer(state, view)
     if g is None:
+        keep_gbuffer(state, None, None)  # the kept buffers are redrawn: nothing is kept until they are
         g = rasterize(cs, W, H, sample_off, state, threads)
         keep_gbuffer(state, view, g)
     tick("rasterize")
