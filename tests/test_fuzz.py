@@ -290,6 +290,10 @@ EDGE_NUMBERS = st.one_of(st.sampled_from([0, 1, 2, 3, 0.0, 1e-12, 1e-9, 1e-6, 0.
                          st.floats(-50, 50), st.integers(0, 12))
 
 
+# Keys whose value multiplies a render's work (samples, bounces, tessellation).
+COST_KEYS = {"samples", "spp", "area_samples", "max_depth", "segments"}
+
+
 def _leaf(value) -> bool:
     return not isinstance(value, dict) and not (isinstance(value, list) and value and isinstance(value[0], dict))
 
@@ -304,7 +308,10 @@ def mutate(data: dict, draw, in_range: bool = False) -> dict:
     numeric = [p for p, v in _paths(data) if p and isinstance(v, (int, float)) and not isinstance(v, bool)]
     if in_range:
         path = draw(st.sampled_from(numeric))
-        _parent(data, path)[path[-1]] = draw(EDGE_NUMBERS)
+        # A count that multiplies the work (1e6 samples per pixel) is valid but would make one
+        # example render for minutes: counts get small edge values; their limits are tested in test_cli.
+        cost = path[-1] in COST_KEYS
+        _parent(data, path)[path[-1]] = draw(st.integers(0, 12) if cost else EDGE_NUMBERS)
         return data
     path = draw(st.sampled_from(leaves) if draw(st.integers(0, 4)) else st.sampled_from(everything))
     parent, last = _parent(data, path), path[-1]
