@@ -16,6 +16,7 @@ import numpy as np
 from .errors import PhotometriaError
 from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
+from .raster.bundles import FrameBuffers, GBufferArrays, RasterMesh, RasterView, ShadingPoints
 from .raster.resolve import AOV_CHANNELS, resolve
 from .raster.points import place_points
 from .sampling.pixel import pixel_sample_offsets
@@ -92,10 +93,14 @@ class _Pixel:
         want = np.ones(len(AOV_CHANNELS) + 1, dtype=np.bool_)
         area = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
         albedo = np.ascontiguousarray(cs.materials[self.pmat, M_KD:M_KD + 3] * self.ptex)
-        resolve(self.g_tri, self.g_b1, self.g_b2, self.sample_point, self.tri_point, self.vert_point, terms,
-                self.NS, self.X, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, albedo,
-                cs.tri_light, area, cs.n_area_lights > 0, cs.camera.eye, cs.camera.forward, cs.camera.orthographic,
-                np.asarray(cs.settings.background, dtype=np.float64), rgb, chans, depth, want)
+        pts = ShadingPoints(self.sample_point, self.tri_point, self.vert_point, terms, self.NS, self.X, albedo,
+                            np.zeros((1, 3)))
+        mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
+                          cs.tri_light)
+        view = RasterView(cs.camera.eye, cs.camera.forward, cs.camera.orthographic,
+                          np.asarray(cs.settings.background, dtype=np.float64))
+        resolve(GBufferArrays(self.g_tri, self.g_b1, self.g_b2), mesh, pts, area, cs.n_area_lights > 0, view,
+                FrameBuffers(rgb, chans, depth, want))
         flat = np.concatenate([c[0, 0] for c in chans]).astype(np.float64)
         return rgb[0, 0].astype(np.float64), flat, float(depth[0, 0])
 

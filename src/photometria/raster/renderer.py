@@ -7,6 +7,7 @@ import numpy as np
 from ..sampling.pixel import pixel_sample_offsets
 from ..shading.models import RASTER_ROWS_CODES
 from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
+from .bundles import FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ShadingPoints, ShadowMask
 from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key
 from .parallel import run_chunks
 from .rasterize import rasterize
@@ -87,6 +88,17 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     n_chunks = (H + rows - 1) // rows
     args = (g.tri, g.b1, g.b2, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading)
 
+    if needs_points:
+        from .resolve import shade_resolve
+        gb = GBufferArrays(g.tri, g.b1, g.b2)
+        mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
+                          cs.tri_light)
+        lit = Lighting(cs.materials, cs.lights, reflection, cs.ambient, area_lights, cs.n_area_lights > 0)
+        shadow = ShadowMask(vis, inline_shadows)
+        pts = ShadingPoints(sample_point, tri_point, vert_point, terms, NS, X, albedo, VV)
+        rview = RasterView(cam.eye, cam.forward, cam.orthographic, background)
+        out = FrameBuffers(rgb, chans, depth, want)
+
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
         if inline_shadows and handle:
@@ -97,11 +109,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
                              vis, inline_shadows, cam.eye, cam.forward, cam.orthographic,
                              background, rgb, chans, depth, want)
             return
-        from .resolve import shade_resolve
-        shade_resolve(j0, j1, *args, cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient, vis,
-                      inline_shadows, sample_point, tri_point, vert_point, terms, NS, X, albedo,
-                      cs.tri_light, area_lights, cs.n_area_lights > 0, cam.eye, cam.forward, cam.orthographic,
-                      background, rgb, chans, depth, want, VV)
+        shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
     run_chunks(chunk, n_chunks, threads)
     if commit is not None:

@@ -20,6 +20,7 @@ from numba import njit
 from ..shading.area import emitted_cosine_at
 from ..shading.local import shade_sample
 from ..shading.records import A_RADIANCE, LIGHT_COLS, M_KD, MATERIAL_COLS, SHADING_FLAT, SHADING_PHONG
+from .bundles import Lighting, ShadowMask
 from .shade import gouraud_side, phong_point, vertex_side
 
 # Indices of the resolve output channels; the renderer names them. ``want`` has one flag per
@@ -64,21 +65,31 @@ def _point_radiance(q, terms, NS, albedo, want_aovs, acc):
 
 
 @njit(cache=True, nogil=True)
-def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_material, materials, lights,
-                  reflection, ca, vis, has_vis, sample_point, tri_point, vert_point, terms, NS,
-                  X, albedo, tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth,
-                  want, VV):
-    """Rows j0 … j1−1 of ``rgb`` (H, W, 3), the AOVs ``chans`` (a tuple of (H, W, 3) arrays in
-    AOV_CHANNELS order) and ``depth`` (H, W: mean distance along the camera ray over samples that
-    hit, +inf if none); ``want`` says which AOVs to write (the others may be 1×1 placeholders).
+def shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, view, out):
+    """Rows j0 … j1−1 of the frame buffers ``out`` (:class:`~.bundles.FrameBuffers`): ``rgb``
+    (H, W, 3), the AOVs ``chans`` (in AOV_CHANNELS order) and ``depth`` (H, W: mean distance along
+    the camera ray over samples that hit, +inf if none); ``want`` says which AOVs to write (the
+    others may be 1×1 placeholders). ``gb``, ``mesh``, ``lit``, ``shadow``, ``pts``, ``view``: the
+    G-buffer, triangles, lighting, shadow mask, shading points and view of :mod:`.bundles`.
 
     Phong samples with sample_point < 0 (or ``sample_point`` a 1×1×1 placeholder) are lit here
-    by ``shade_sample``; where ``has_vis``, light l is hidden from sample s of pixel (i, j)
+    by ``shade_sample``; where ``shadow.known``, light l is hidden from sample s of pixel (i, j)
     where vis[l, j, i·S + s] == 0 (``shadows.trace_phong_shadows``). Other samples read ``terms`` (P, 12) of their shading points, and ``NS``, ``X``,
     ``albedo`` (P, 3) for the AOVs. An emitter seen from its emitting side adds its radiance (the
     ``emission`` AOV). ``VV`` (V, 3): the view vector at each vertex (``shade.assign_points``), or
     a 1×3 placeholder to compute a Gouraud corner's side here.
     """
+    # The bundles' fields as locals, so the loops below index plain arrays.
+    g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
+    F, P, N, NG = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals
+    tri_shading, tri_material, tri_light = mesh.tri_shading, mesh.tri_material, mesh.tri_light
+    materials, lights, reflection, ca = lit.materials, lit.punctual, lit.reflection, lit.ambient
+    area_lights, has_emitters = lit.area, lit.has_emitters
+    vis, has_vis = shadow.vis, shadow.known
+    sample_point, tri_point, vert_point = pts.sample_point, pts.tri_point, pts.vert_point
+    terms, NS, X, albedo, VV = pts.terms, pts.NS, pts.X, pts.albedo, pts.VV
+    eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
+    rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
     H, W, S = g_tri.shape
     L = lights.shape[0]
     inv_s = 1.0 / S
@@ -204,12 +215,11 @@ def shade_resolve(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, tri_mater
                             o[j, i, d] = acc[3 * c + d] * inv_s
 
 
-def resolve(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, terms, NS, X, F, P, N, NG, tri_shading, albedo,
-            tri_light, area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want):
-    """``shade_resolve`` of the whole G-buffer from shading-point terms only (every Phong sample
-    has its point in ``sample_point``): the form ``explain`` uses for one pixel."""
-    n_tris = F.shape[0]
-    shade_resolve(0, g_tri.shape[0], g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, np.zeros(max(n_tris, 1), np.int32),
-                  np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), np.ones((1, 1, 1), np.uint8),
-                  False, sample_point, tri_point, vert_point, terms, NS, X, albedo, tri_light,
-                  area_lights, has_emitters, eye, fwd, ortho, background, rgb, chans, depth, want, np.zeros((1, 3)))
+def resolve(gb, mesh, pts, area_lights, has_emitters, view, out):
+    """``shade_resolve`` of the whole G-buffer ``gb`` from shading-point terms only (every Phong
+    sample has its point in ``pts.sample_point``): the form ``explain`` uses for one pixel."""
+    n_tris = mesh.faces.shape[0]
+    mesh = mesh._replace(tri_material=np.zeros(max(n_tris, 1), np.int32))
+    lit = Lighting(np.zeros((1, MATERIAL_COLS)), np.zeros((0, LIGHT_COLS)), 0, np.zeros(3), area_lights, has_emitters)
+    shadow = ShadowMask(np.ones((1, 1, 1), np.uint8), False)
+    shade_resolve(0, gb.tri.shape[0], gb, mesh, lit, shadow, pts._replace(VV=np.zeros((1, 3))), view, out)

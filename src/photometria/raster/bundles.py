@@ -1,0 +1,46 @@
+"""The raster renderer's per-frame arrays in a few named bundles, as its kernels take them
+(docs/renderers/raster.md).
+
+Like :mod:`photometria.shading.bundles` for the path tracer: numba passes a named tuple of arrays
+as a struct (no copy, and the kernel stays cacheable), so a kernel takes a handful of these
+instead of dozens of positional arrays. Each is built once per frame in ``renderer.py`` (and for
+one pixel in ``explain.py``).
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+__all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers"]
+
+GBufferArrays = namedtuple("GBufferArrays", "tri b1 b2")
+GBufferArrays.__doc__ = """Per pixel sample (H, W, S): the triangle hit (int32, −1 for none) and its barycentrics b1, b2."""
+
+RasterMesh = namedtuple("RasterMesh", "faces positions normals face_normals tri_shading tri_material tri_light")
+RasterMesh.__doc__ = """World-space triangles: faces (M, 3) int32, positions (V, 3) m, unit shading normals (V, 3),
+unit geometric normals (M, 3); each triangle's SHADING_* code (int8), material row and area light
+(int32, −1: none)."""
+
+Lighting = namedtuple("Lighting", "materials punctual reflection ambient area has_emitters")
+Lighting.__doc__ = """Material records (K, MATERIAL_COLS); punctual light records (L, LIGHT_COLS); the
+REFLECTION_* code; the ambient radiance ca (3,) nits; area-light records (A, AREA_COLS, at least one
+row) and whether any triangle emits."""
+
+ShadowMask = namedtuple("ShadowMask", "vis known")
+ShadowMask.__doc__ = """vis[l, j, i·S + s] == 0 where light l is hidden from sample s of pixel (i, j)
+(``shadows.trace_phong_shadows``); ``known``: False where vis is a placeholder (every light seen)."""
+
+ShadingPoints = namedtuple("ShadingPoints", "sample_point tri_point vert_point terms NS X albedo VV")
+ShadingPoints.__doc__ = """The shading points (``points.shading_points``): each Phong sample's (H, W, S), flat
+triangle's (M,) and vertex side's (V, 2) point index (−1: none); per point the 12 terms, unit
+normal NS, position X (m) and albedo (P, 3); the view vector at each vertex VV (V, 3), or 1×1
+placeholders where a frame has no points."""
+
+RasterView = namedtuple("RasterView", "eye forward orthographic background")
+RasterView.__doc__ = """The camera's eye (3,) m and unit forward (3,), whether it is orthographic, and the
+background radiance (3,) nits."""
+
+FrameBuffers = namedtuple("FrameBuffers", "rgb chans depth want")
+FrameBuffers.__doc__ = """The outputs: rgb (H, W, 3) float32, the AOVs ``chans`` (a tuple of (H, W, 3) float32
+in ``resolve.AOV_CHANNELS`` order, 1×1×3 where not wanted), depth (H, W, or 1×1) and ``want``, one
+flag per channel and one more for depth."""
