@@ -44,12 +44,18 @@ def _arrivals(kind, rec, ex, n, X0, X1, X2, L0, L1, L2, E0, E1, E2):
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
 @njit(cache=True, nogil=True, error_model="numpy")
-def shade_phong_rows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_material, materials, lights, reflection, ca,
-                     vis, has_vis, eye, fwd, ortho, background, rgb, chans, depth, want):
-    """Rows j0 … j1−1 of ``rgb``, ``chans`` and ``depth`` as ``resolve.shade_resolve`` computes them
+def shade_phong_rows(j0, j1, gb, mesh, lit, shadow, view, out):
+    """Rows j0 … j1−1 of the frame buffers ``out`` as ``resolve.shade_resolve`` computes them
     for a scene whose triangles are all Phong-shaded, without area lights or textures (same
-    arguments, less the shading points; ``vis`` (L, H, W·S) is the shadow rays' answer,
+    bundles, less the shading points; ``shadow.vis`` (L, H, W·S) is the shadow rays' answer,
     ``shadows.trace_phong_shadows``)."""
+    # The bundles' fields as locals, so the loops below index plain arrays.
+    g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
+    F, P, N, NG, tri_material = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals, mesh.tri_material
+    materials, lights, reflection, ca = lit.materials, lit.punctual, lit.reflection, lit.ambient
+    vis, has_vis = shadow.vis, shadow.known
+    eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
+    rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
     H, W, S = g_tri.shape
     L = lights.shape[0]
     n_max = W * S

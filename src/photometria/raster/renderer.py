@@ -88,16 +88,16 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     n_chunks = (H + rows - 1) // rows
     args = (g.tri, g.b1, g.b2, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading)
 
+    gb = GBufferArrays(g.tri, g.b1, g.b2)
+    mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
+                      cs.tri_light)
+    lit = Lighting(cs.materials, cs.lights, reflection, cs.ambient, area_lights, cs.n_area_lights > 0)
+    shadow = ShadowMask(vis, inline_shadows)
+    rview = RasterView(cam.eye, cam.forward, cam.orthographic, background)
+    out = FrameBuffers(rgb, chans, depth, want)
     if needs_points:
         from .resolve import shade_resolve
-        gb = GBufferArrays(g.tri, g.b1, g.b2)
-        mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
-                          cs.tri_light)
-        lit = Lighting(cs.materials, cs.lights, reflection, cs.ambient, area_lights, cs.n_area_lights > 0)
-        shadow = ShadowMask(vis, inline_shadows)
         pts = ShadingPoints(sample_point, tri_point, vert_point, terms, NS, X, albedo, VV)
-        rview = RasterView(cam.eye, cam.forward, cam.orthographic, background)
-        out = FrameBuffers(rgb, chans, depth, want)
 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
@@ -105,9 +105,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
             trace_phong_shadows(j0, j1, *args, ray_lights, trace, cam.eye, cam.forward, cam.orthographic, eps,
                                 sample_point, handle, vis)
         if not needs_points:
-            shade_phong_rows(j0, j1, *args[:7], cs.tri_material, cs.materials, cs.lights, reflection, cs.ambient,
-                             vis, inline_shadows, cam.eye, cam.forward, cam.orthographic,
-                             background, rgb, chans, depth, want)
+            shade_phong_rows(j0, j1, gb, mesh, lit, shadow, rview, out)
             return
         shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
