@@ -186,6 +186,11 @@ def cases():
                         lambda s=shading, r=reflection: _render(area_scene(), shading=s, reflection=r,
                                                                 area_samples=4)))
     out += [
+        # Oren-Nayar goes through the batched shading points, not the fused Phong rows.
+        ("raster oren-nayar", lambda: _render(_demo(), model="oren-nayar", aovs=aovs_of("raster"))),
+        ("area lights oren-nayar", lambda: _render(area_scene(), model="oren-nayar", area_samples=4)),
+        ("path tracer oren-nayar", lambda: _render(_demo(), model="oren-nayar", renderer="path", spp=2,
+                                                   max_depth=2)),
         ("area lights without shadows", lambda: _render(area_scene(), shadows=False)),
         ("area lights AOVs", lambda: _render(area_scene(), area_samples=4, aovs=aovs_of("raster"))),
         ("area lights session and pick", lambda: _session(area_scene(), area_samples=4)),
