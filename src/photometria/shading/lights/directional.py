@@ -12,18 +12,15 @@ import numpy as np
 
 from ...scene.lights import DirectionalLight
 from .. import records as R
-from .point import fmt
+from .point import emitter_row, fmt, unit_direction
 
 CLASS = DirectionalLight
 CODE = R.LIGHT_DIRECTIONAL
 
 
 def pack(light: DirectionalLight) -> np.ndarray:
-    row = np.zeros(R.LIGHT_COLS)
-    row[R.L_TYPE] = CODE
-    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
-    a = np.asarray(light.direction, dtype=np.float64)
-    row[R.L_DIR:R.L_DIR + 3] = a / np.linalg.norm(a)
+    row = emitter_row(CODE, light)
+    row[R.L_DIR:R.L_DIR + 3] = unit_direction(light)
     return row
 
 

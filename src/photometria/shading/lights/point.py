@@ -24,6 +24,28 @@ def fmt(v) -> str:
     return "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
+def emitter_row(code: int, light) -> np.ndarray:
+    """A punctual light's record with what every type has: its type code and colour × intensity."""
+    row = np.zeros(R.LIGHT_COLS)
+    row[R.L_TYPE] = code
+    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
+    return row
+
+
+def unit_direction(light) -> np.ndarray:
+    """The light's ``direction`` made unit length (the scene file need not give it so)."""
+    a = np.asarray(light.direction, dtype=np.float64)
+    return a / np.linalg.norm(a)
+
+
+def positioned_row(code: int, light) -> np.ndarray:
+    """The record of a light at a position with a distance falloff (point and spot)."""
+    row = emitter_row(code, light)
+    row[R.L_POS:R.L_POS + 3] = light.position
+    pack_falloff(light, row)
+    return row
+
+
 def pack_falloff(light, row: np.ndarray) -> None:
     """The falloff columns of a point or spot light's record: mode, OpenGL's kc, kl, kq, glTF's range."""
     if light.falloff == "inverse-square":
@@ -38,12 +60,7 @@ def pack_falloff(light, row: np.ndarray) -> None:
 
 def pack(light: PointLight) -> np.ndarray:
     """The light's record (LIGHT_COLS float64; records.py)."""
-    row = np.zeros(R.LIGHT_COLS)
-    row[R.L_TYPE] = CODE
-    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
-    row[R.L_POS:R.L_POS + 3] = light.position
-    pack_falloff(light, row)
-    return row
+    return positioned_row(CODE, light)
 
 
 def describe(light: PointLight) -> str:

@@ -15,20 +15,15 @@ from numba import njit
 
 from ...scene.lights import SpotLight
 from .. import records as R
-from .point import fmt, pack_falloff
+from .point import fmt, positioned_row, unit_direction
 
 CLASS = SpotLight
 CODE = R.LIGHT_SPOT
 
 
 def pack(light: SpotLight) -> np.ndarray:
-    row = np.zeros(R.LIGHT_COLS)
-    row[R.L_TYPE] = CODE
-    row[R.L_RGB:R.L_RGB + 3] = np.asarray(light.color) * light.intensity
-    row[R.L_POS:R.L_POS + 3] = light.position
-    pack_falloff(light, row)
-    a = np.asarray(light.direction, dtype=np.float64)
-    row[R.L_DIR:R.L_DIR + 3] = a / np.linalg.norm(a)
+    row = positioned_row(CODE, light)
+    row[R.L_DIR:R.L_DIR + 3] = unit_direction(light)
     row[R.L_COS_OUTER] = math.cos(math.radians(light.outer_angle))
     row[R.L_COS_INNER] = math.cos(math.radians(light.inner_angle))
     # A hard edge also where the two cosines are too close to divide by their difference.
