@@ -223,7 +223,7 @@ def test_a_material_change_reuses_the_zbuffer_and_the_shadow_rays(monkeypatch):
         return real_rasterize(*a, **k)
 
     def trace(*a):
-        traced.append(tuple(bool(x) for x in a[11]))  # the trace flags, one per light
+        traced.append(tuple(bool(x) for x in a[5]))  # the trace flags, one per light
         return real_trace(*a)
 
     monkeypatch.setattr(renderer, "rasterize", rasterize)

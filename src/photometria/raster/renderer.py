@@ -86,7 +86,6 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         vis, trace, commit = np.ones((1, 1, 1), dtype=np.uint8), np.zeros(max(L, 1), dtype=np.bool_), None
     rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
     n_chunks = (H + rows - 1) // rows
-    args = (g.tri, g.b1, g.b2, cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading)
 
     gb = GBufferArrays(g.tri, g.b1, g.b2)
     mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
@@ -102,8 +101,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
         if inline_shadows and handle:
-            trace_phong_shadows(j0, j1, *args, ray_lights, trace, cam.eye, cam.forward, cam.orthographic, eps,
-                                sample_point, handle, vis)
+            trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
         if not needs_points:
             shade_phong_rows(j0, j1, gb, mesh, lit, shadow, rview, out)
             return

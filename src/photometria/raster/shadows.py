@@ -70,8 +70,7 @@ def visibility_lights(lights: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def trace_phong_shadows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, lights, trace, eye, fwd, ortho, eps,
-                        sample_point, scene, vis):
+def trace_phong_shadows(j0, j1, gb, mesh, lights, trace, view, eps, sample_point, scene, vis):
     """The shadow rays of the Phong samples of rows j0 … j1−1 that are lit in ``resolve`` or
     ``phong`` (those without a shading point of their own: sample_point < 0, or a 1×1×1
     placeholder), for each light l with ``trace[l]``: vis[l, j, i·S + s] = 0 where the light is
@@ -81,6 +80,9 @@ def trace_phong_shadows(j0, j1, g_tri, g_b1, g_b2, F, P, N, NG, tri_shading, lig
     n·l > 0, from a point offset along the geometric normal on the light's side. They go as
     packets of 16 (``embree.occluded_packet``), one packet being filled per light, walking the
     rows four at a time in tiles of 4×4 pixels: a packet's rays leave from nearby points."""
+    g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2  # the bundles of raster/bundles.py
+    F, P, N, NG, tri_shading = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals, mesh.tri_shading
+    eye, fwd, ortho = view.eye, view.forward, view.orthographic
     H, W, S = g_tri.shape
     L = lights.shape[0]
     per_sample_points = sample_point.shape[0] == H
