@@ -18,7 +18,6 @@ from photometria.io.images import read_exr, read_exr_attributes, read_pfm
 from error_shape import ERROR_LINE
 
 
-
 SCENE = """
 [camera]
 position = [0, 1.2, 4]

@@ -85,6 +85,11 @@ def to_srgb8(rgb, method: str = "clamp", exposure: float = 0.0) -> np.ndarray:
     return quantize(srgb_encode(tonemap(rgb, method, exposure)))
 
 
+# Rec. 709 / sRGB luminance weights of linear RGB (ITU-R BT.709); the one place they are written
+# (numba kernels read these module constants as compile-time numbers).
+Y_R, Y_G, Y_B = 0.2126, 0.7152, 0.0722
+
+
 def luminance(rgb) -> float:
-    """Rec. 709 / sRGB luminance weights of a linear RGB triple (ITU-R BT.709: 0.2126, 0.7152, 0.0722)."""
-    return float(0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2])
+    """Luminance Y of a linear RGB triple, with the Rec. 709 weights."""
+    return float(Y_R * rgb[0] + Y_G * rgb[1] + Y_B * rgb[2])

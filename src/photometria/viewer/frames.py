@@ -17,6 +17,8 @@ import struct
 
 import numpy as np
 
+from ..color import Y_B, Y_G, Y_R
+
 __all__ = ["pack_frame", "unpack_frame", "encode_pixels", "falsecolor", "difference", "FORMATS",
            "FALSECOLOR_STOPS", "DIFFERENCE_STOPS", "luminance"]
 
@@ -33,7 +35,7 @@ DIFFERENCE_STOPS = ((0.0, (60, 140, 255)), (0.5, (0, 0, 0)), (1.0, (255, 70, 50)
 # Rec. 709 / sRGB luminance weights of linear RGB, as color.luminance has them for one triple: a
 # white light (color = [1, 1, 1]) has Y equal to each channel, so Y of the RGB illuminance AOV is
 # the illuminance in lux.
-_Y = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+_Y = np.array([Y_R, Y_G, Y_B], dtype=np.float32)
 
 
 def luminance(rgb) -> np.ndarray:

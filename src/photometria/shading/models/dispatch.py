@@ -19,6 +19,7 @@ import math
 
 from numba import njit
 
+from ...color import Y_B, Y_G, Y_R
 from ...sampling.warps import cosine_hemisphere, to_world
 from ..records import MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_OREN_NAYAR, MODEL_PHONG
 from . import blinn_phong, oren_nayar, phong
@@ -119,7 +120,7 @@ def specular_pdf(model, n0, n1, n2, v0, v1, v2, l0, l1, l2, p):
 @njit(cache=True, inline="always")
 def luminance(r, g, b):
     """Rec. 709 luminance weights of a linear RGB triple."""
-    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+    return Y_R * r + Y_G * g + Y_B * b
 
 
 @njit(cache=True, inline="always")
