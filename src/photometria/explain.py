@@ -26,6 +26,7 @@ from .shading.lights import light_arrival
 from .shading.local import shade_points
 from .shading.records import (A_CENTER, A_RADIANCE, AREA_COLS, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
                               M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_FLAT, SHADING_PHONG)
+from .geometry.transforms import unit
 
 __all__ = ["explain_pixel"]
 
@@ -35,12 +36,6 @@ _LIGHT_TYPES = {LIGHT_POINT: "point", LIGHT_SPOT: "spot", LIGHT_DIRECTIONAL: "di
 
 def _vec(a) -> list:
     return [float(c) for c in a]
-
-
-def _unit(a):
-    a = np.asarray(a, dtype=np.float64)
-    n = float(np.linalg.norm(a))
-    return a / n if n > 0 else a
 
 
 class _Pixel:
@@ -161,8 +156,8 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> di
         n, v = px.NS[0], px.V[0]
         where = px.X[0]
     else:
-        n = _unit(b0 * px.NS[0] + b1 * px.NS[1] + b2 * px.NS[2])
-        v = _unit(px.V[0] * b0 + px.V[1] * b1 + px.V[2] * b2)
+        n = unit(b0 * px.NS[0] + b1 * px.NS[1] + b2 * px.NS[2])
+        v = unit(px.V[0] * b0 + px.V[1] * b1 + px.V[2] * b2)
         where = position
 
     entries = []
@@ -188,7 +183,7 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> di
         lum = ch[_CH["illuminance"]:_CH["illuminance"] + 3].sum()
         lum_free = ch_free[_CH["illuminance"]:_CH["illuminance"] + 3].sum()
         visible = float(lum / lum_free) if lum_free > 0 else (1.0 if lum == 0 else 0.0)
-        l = _unit(cs.area_lights[a, A_CENTER:A_CENTER + 3] - where)
+        l = unit(cs.area_lights[a, A_CENTER:A_CENTER + 3] - where)
         # [[lights]] area lights are the first records, then emitting objects (index None).
         index = area_index[a] if a < len(area_index) else None
         e = _entry("area" if index is not None else "emitter", index, n, v, l,
@@ -229,7 +224,7 @@ def _entry(kind, index, n, v, l, E, visible, ch) -> dict:
     n_dot_l = float(np.dot(n, l))
     r = 2.0 * n_dot_l * np.asarray(n) - l
     hv = np.asarray(v) + l
-    h = _unit(hv) if float(np.linalg.norm(hv)) > 0 else np.zeros(3)
+    h = unit(hv) if float(np.linalg.norm(hv)) > 0 else np.zeros(3)
     return {"index": index, "type": kind, "l": _vec(l), "r": _vec(r), "h": _vec(h), "n_dot_l": n_dot_l,
             "E": _vec(E), "visible": visible,
             "diffuse": _vec(ch[_CH["diffuse"]:_CH["diffuse"] + 3]),

@@ -10,6 +10,13 @@ import math
 import numpy as np
 
 
+def unit(v) -> np.ndarray:
+    """v / |v| as float64; a zero vector is returned as it is (callers reject it where it matters)."""
+    a = np.asarray(v, dtype=np.float64)
+    n = float(np.linalg.norm(a))
+    return a / n if n > 0 else a
+
+
 def rotation_x(deg: float) -> np.ndarray:
     """3×3 right-handed rotation by ``deg`` degrees about +X (Y turns toward Z)."""
     c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))

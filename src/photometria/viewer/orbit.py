@@ -12,16 +12,12 @@ import math
 
 import numpy as np
 
+from ..geometry.transforms import unit
+
 __all__ = ["orbit", "zoom", "project", "pick_overlay"]
 
 RADIANS_PER_PIXEL = math.radians(0.4)
 MAX_ELEVATION = math.radians(89.0)
-
-
-def _unit(v):
-    v = np.asarray(v, dtype=np.float64)
-    n = float(np.linalg.norm(v))
-    return v / n if n > 0 else v
 
 
 def orbit(camera, dx: float, dy: float) -> list:
@@ -30,15 +26,15 @@ def orbit(camera, dx: float, dy: float) -> list:
     and three.js's orbit controls. The elevation stops 1° short of the poles."""
     target = np.asarray(camera.look_at, dtype=np.float64)
     offset = np.asarray(camera.position, dtype=np.float64) - target
-    up = _unit(camera.up)
+    up = unit(camera.up)
     radius = float(np.linalg.norm(offset))
     along = float(offset @ up)
     flat = offset - along * up
     elevation = math.atan2(along, float(np.linalg.norm(flat)))
     # A reference frame in the plane perpendicular to up.
-    e1 = _unit(flat) if np.linalg.norm(flat) > 1e-12 * radius else _unit(np.cross(up, [1.0, 0.0, 0.0]))
+    e1 = unit(flat) if np.linalg.norm(flat) > 1e-12 * radius else unit(np.cross(up, [1.0, 0.0, 0.0]))
     if not np.linalg.norm(e1) > 0:
-        e1 = _unit(np.cross(up, [0.0, 0.0, 1.0]))
+        e1 = unit(np.cross(up, [0.0, 0.0, 1.0]))
     e2 = np.cross(up, e1)
     azimuth = -dx * RADIANS_PER_PIXEL
     elevation = max(-MAX_ELEVATION, min(MAX_ELEVATION, elevation + dy * RADIANS_PER_PIXEL))
@@ -101,7 +97,7 @@ def pick_overlay(pick: dict, camera, width: int, height: int, length_px: float =
     def arrow(name, vec, light=None):
         if vec is None:
             return
-        q = project(camera, width, height, p + eps * _unit(vec))
+        q = project(camera, width, height, p + eps * unit(vec))
         if q is None:
             return
         dx, dy = q[0] - origin[0], q[1] - origin[1]
