@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-__all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers"]
+__all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers",
+           "ScreenTriangles", "ClippedPieces", "ZBuffer"]
 
 GBufferArrays = namedtuple("GBufferArrays", "tri b1 b2")
 GBufferArrays.__doc__ = """Per pixel sample (H, W, S): the triangle hit (int32, −1 for none) and its barycentrics b1, b2."""
@@ -44,3 +45,20 @@ FrameBuffers = namedtuple("FrameBuffers", "rgb chans depth want")
 FrameBuffers.__doc__ = """The outputs: rgb (H, W, 3) float32, the AOVs ``chans`` (a tuple of (H, W, 3) float32
 in ``resolve.AOV_CHANNELS`` order, 1×1×3 where not wanted), depth (H, W, or 1×1) and ``want``, one
 flag per channel and one more for depth."""
+
+# What the rasterizer's ``raster_bands`` takes (``rasterize.py``).
+
+ScreenTriangles = namedtuple("ScreenTriangles", "faces sx sy zc box")
+ScreenTriangles.__doc__ = """The triangles on the screen: faces (M, 3) int32; each vertex's screen position sx, sy
+(pixels, y down) and camera depth zc (V,); each triangle's pixel rectangle box (M, 4) int32
+(i0, i1, j0, j1; i0 = −1: not drawn)."""
+
+ClippedPieces = namedtuple("ClippedPieces", "tri x y w z bary box")
+ClippedPieces.__doc__ = """Triangles clipped by the near plane, as pieces (Q of them): the original triangle tri
+(int32); its corners' screen x, y, 1/z (1 orthographic) w and depth z (Q, 3); their barycentric
+coordinates in the original triangle bary (Q, 3, 3); the pixel rectangle box (Q, 4) int32."""
+
+ZBuffer = namedtuple("ZBuffer", "tri b1 b2 key span")
+ZBuffer.__doc__ = """The z-buffer a frame is drawn into, per pixel sample (H, W, S): the triangle hit tri
+(int32, −1 for none), its barycentrics b1, b2 and the depth key (1/z, or −z orthographic; −inf
+for none); span (H, 2) int32: the first and last pixel of each row that any triangle may cover."""

@@ -138,11 +138,12 @@ def _add_light(model, fractional, pw_block, n, normalized, R):
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
 @njit(cache=True, nogil=True, error_model="numpy")
-def shade_phong_rows(j0, j1, gb, mesh, lit, shadow, view, out):
+def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     """Rows j0 … j1−1 of the frame buffers ``out`` as ``resolve.shade_resolve`` computes them
     for a scene whose triangles are all Phong-shaded, without area lights or textures (same
     bundles, less the shading points; ``shadow.vis`` (L, H, W·S) is the shadow rays' answer,
-    ``shadows.trace_phong_shadows``)."""
+    ``shadows.trace_phong_shadows``). ``span`` (H, 2): no sample of row j outside pixels
+    span[j, 0] … span[j, 1] is hit (``rasterize.GBuffer``)."""
     # The bundles' fields as locals, so the loops below index plain arrays.
     g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
     F, P, N, NG, tri_material = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals, mesh.tri_material
@@ -193,6 +194,7 @@ def shade_phong_rows(j0, j1, gb, mesh, lit, shadow, view, out):
         n = 0
         for i in range(W):
             hits[i] = 0
+        for i in range(max(span[j, 0], 0), min(span[j, 1], W - 1) + 1):
             for s in range(S):
                 t = g_tri[j, i, s]
                 if t >= 0:
@@ -359,5 +361,8 @@ def shade_phong_rows(j0, j1, gb, mesh, lit, shadow, view, out):
                     rgb[j, i, d] = (acc[i, d] + miss * background[d]) * inv_s
         if want_depth:
             for i in range(W):
-                depth[j, i] = dsum[i] / hits[i] if hits[i] > 0 else np.inf
+                depth[j, i] = np.inf
+            for i in range(max(span[j, 0], 0), min(span[j, 1], W - 1) + 1):
+                if hits[i] > 0:
+                    depth[j, i] = dsum[i] / hits[i]
                 dsum[i] = 0.0

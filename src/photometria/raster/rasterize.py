@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .bundles import ClippedPieces, ScreenTriangles, ZBuffer
 from .parallel import run_chunks
 from .topology import back_face_cull
 
@@ -224,12 +225,13 @@ def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key):
+          sample_off, g_tri, g_b1, g_b2, g_key, span):
     """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
 
     Each sample is tested with the edge functions, whatever the order: a sample position's
     terms that do not change along a row are computed once per row (the same numbers), and a
-    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``)."""
+    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``).
+    ``span[j]`` grows to hold the pixels of row j it tests."""
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     if area == 0.0:
         return
@@ -260,6 +262,10 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                     continue
                 ia = max(i_lo, int(math.floor(lo - ox)))
                 ib = min(i_hi, int(math.ceil(hi - ox)))
+            if ia < span[j, 0]:
+                span[j, 0] = ia
+            if ib > span[j, 1]:
+                span[j, 1] = ib
             for i in range(ia, ib + 1):
                 px = i + ox
                 # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
@@ -293,15 +299,27 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
 
 
 @njit(cache=True, nogil=True)
-def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x, piece_y, piece_w, piece_z,
-                 piece_b, piece_box, sample_off, g_tri, g_b1, g_b2, g_key):
-    """Clear, then z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring)."""
-    H = g_tri.shape[0]
+def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
+    """Clear, then z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring):
+    the triangles ``tris`` and clipped pieces ``pieces`` (:mod:`.bundles`) into ``zb``.
+
+    Only the pixels of the span the last frame drew in are cleared (``zb.span``: the rest of the
+    row still holds nothing), and each row's span is then that of this frame's triangles."""
+    F, sx, sy, zc, box = tris.faces, tris.sx, tris.sy, tris.zc, tris.box
+    piece_tri, piece_x, piece_y, piece_w, piece_z = pieces.tri, pieces.x, pieces.y, pieces.w, pieces.z
+    piece_b, piece_box = pieces.bary, pieces.box
+    g_tri, g_b1, g_b2, g_key, span = zb.tri, zb.b1, zb.b2, zb.key, zb.span
+    H, W = g_tri.shape[0], g_tri.shape[1]
     n_bands = (H + BAND - 1) // BAND
     for band in range(chunk, n_bands, n_chunks):
         for j in range(band * BAND, min(H, band * BAND + BAND)):
-            g_tri[j, :, :] = -1
-            g_key[j, :, :] = -np.inf
+            lo = max(span[j, 0], 0)
+            hi = min(span[j, 1], W - 1)
+            if lo <= hi:
+                g_tri[j, lo:hi + 1, :] = -1
+                g_key[j, lo:hi + 1, :] = -np.inf
+            span[j, 0] = W
+            span[j, 1] = -1
     n_tris = F.shape[0]
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     # Whose band is it: a table, not an integer division per triangle (a million of them).
@@ -326,7 +344,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
                 w0 = 1.0 / zc[a]; w1 = 1.0 / zc[b]; w2 = 1.0 / zc[c]
             _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
                   i0, box[t, 1], max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key)
+                  sample_off, g_tri, g_b1, g_b2, g_key, span)
     for q in range(piece_tri.shape[0]):
         i0 = piece_box[q, 0]
         if i0 < 0:
@@ -340,7 +358,7 @@ def raster_bands(chunk, n_chunks, F, sx, sy, zc, ortho, box, piece_tri, piece_x,
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
                   piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1],
                   max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key)
+                  sample_off, g_tri, g_b1, g_b2, g_key, span)
 
 
 def _scratch(state, name, shape, dtype):
@@ -353,13 +371,31 @@ def _scratch(state, name, shape, dtype):
     return held
 
 
-class GBuffer:
-    """Per pixel sample: ``tri`` (H, W, S) int32 (−1 where nothing is hit) and barycentrics b1, b2."""
+def _zbuffer(state, H, W, S):
+    """The z-buffer (:class:`~.bundles.ZBuffer`), kept in ``state`` and reused while its shape
+    holds: fresh arrays cost a page fault every 4 KiB. New ones are cleared whole by the next
+    ``raster_bands`` (their span is every pixel); reused ones, where the last frame drew."""
+    held = getattr(state, "zbuffer", None) if state is not None else None
+    if held is not None and held.tri.shape == (H, W, S):
+        return held
+    zb = ZBuffer(np.empty((H, W, S), dtype=np.int32), np.empty((H, W, S)), np.empty((H, W, S)),
+                 np.empty((H, W, S)), np.empty((H, 2), dtype=np.int32))
+    zb.span[:, 0] = 0
+    zb.span[:, 1] = W - 1
+    if state is not None:
+        state.zbuffer = zb
+    return zb
 
-    def __init__(self, tri, b1, b2):
+
+class GBuffer:
+    """Per pixel sample: ``tri`` (H, W, S) int32 (−1 where nothing is hit) and barycentrics b1, b2;
+    ``span`` (H, 2) int32: in row j, no sample outside pixels span[j, 0] … span[j, 1] is hit."""
+
+    def __init__(self, tri, b1, b2, span):
         self.tri = tri
         self.b1 = b1
         self.b2 = b2
+        self.span = span
 
 
 def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, threads: int = 1,
@@ -380,12 +416,9 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     sx_den = sy_den * aspect
     P, F = cs.positions, cs.faces
     nv, nt = P.shape[0], F.shape[0]
-    # The z-buffer is refilled, never reallocated, from one frame to the next: fresh arrays cost
-    # a page fault every 4 KiB. It never leaves the renderer; b1, b2 are read only where tri ≥ 0.
-    g_tri = _scratch(state, "g_tri", (H, W, S), np.int32)
-    g_b1 = _scratch(state, "g_b1", (H, W, S), np.float64)
-    g_b2 = _scratch(state, "g_b2", (H, W, S), np.float64)
-    g_key = _scratch(state, "g_key", (H, W, S), np.float64)
+    # The z-buffer is refilled, never reallocated, from one frame to the next. It never leaves
+    # the renderer; b1, b2 are read only where tri ≥ 0.
+    zb = _zbuffer(state, H, W, S)
     sx = _scratch(state, "v_sx", (nv,), np.float64)
     sy = _scratch(state, "v_sy", (nv,), np.float64)
     zc = _scratch(state, "v_zc", (nv,), np.float64)
@@ -418,9 +451,10 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     if piece_tri.shape[0]:
         piece_boxes(piece_x, piece_y, W, H, *bounds, piece_box)
     n_chunks = max(1, min(threads, (H + BAND - 1) // BAND))
-    run_chunks(raster_bands, n_chunks, threads, F, sx, sy, zc, cam.orthographic, box, piece_tri, piece_x, piece_y,
-               piece_w, piece_z, piece_b, piece_box, np.ascontiguousarray(sample_off), g_tri, g_b1, g_b2, g_key)
-    return GBuffer(g_tri, g_b1, g_b2)
+    run_chunks(raster_bands, n_chunks, threads, ScreenTriangles(F, sx, sy, zc, box),
+               ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),
+               np.ascontiguousarray(sample_off), cam.orthographic, zb)
+    return GBuffer(zb.tri, zb.b1, zb.b2, zb.span)
 
 
 def _no_cull(state, nt):

@@ -103,7 +103,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         if inline_shadows and handle:
             trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
         if not needs_points:
-            shade_phong_rows(j0, j1, gb, mesh, lit, shadow, rview, out)
+            shade_phong_rows(j0, j1, gb, g.span, mesh, lit, shadow, rview, out)
             return
         shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
