@@ -37,10 +37,10 @@ BLOCK = 128  # samples per block
 # The rows of the scratch array R: position, normal, view vector (the face normal until the
 # normal is oriented), kd, ks, the specular factor (1/π classic, else the normalization), the
 # exponent p, p as a whole number (−1 where it is not one), the model code, the light's
-# visibility, l, E, then the 12 sums: ambient, diffuse, specular, illuminance (×3).
+# visibility, l, E, the depth, then the 12 sums: ambient, diffuse, specular, illuminance (×3).
 R_X, R_N, R_V, R_KD, R_KS = 0, 3, 6, 9, 12
 R_SF, R_PE, R_PW, R_MODEL, R_W = 15, 16, 17, 18, 19
-R_L, R_E, R_T = 20, 23, 26
+R_L, R_E, R_D, R_T = 20, 23, 26, 27   # R_D: the distance along the camera ray
 ROWS = R_T + 12
 
 
@@ -134,6 +134,20 @@ def _add_light(model, fractional, pw_block, n, normalized, R):
         R[R_T + 11, k] += ec2
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _material_column(R, k, m, m_model, m_whole, m_num):
+    """Material m's numbers into column k of R's material rows (and the ambient sum)."""
+    R[R_MODEL, k] = m_model[m]
+    R[R_PW, k] = m_whole[m]
+    R[R_PE, k] = m_num[m, 0]
+    R[R_SF, k] = m_num[m, 1]
+    R[R_T, k] = m_num[m, 2]
+    R[R_T + 1, k] = m_num[m, 3]
+    R[R_T + 2, k] = m_num[m, 4]
+    R[R_KD, k] = m_num[m, 5]; R[R_KD + 1, k] = m_num[m, 6]; R[R_KD + 2, k] = m_num[m, 7]
+    R[R_KS, k] = m_num[m, 8]; R[R_KS + 1, k] = m_num[m, 9]; R[R_KS + 2, k] = m_num[m, 10]
+
+
 # The numpy error model: a division by zero gives inf or nan (as IEEE arithmetic does) instead of
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
@@ -151,6 +165,7 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     vis, has_vis = shadow.vis, shadow.known
     eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
     rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
+    eye0, eye1, eye2, fw0, fw1, fw2 = eye[0], eye[1], eye[2], fwd[0], fwd[1], fwd[2]
     H, W, S = g_tri.shape
     L = lights.shape[0]
     n_max = W * S
@@ -190,6 +205,9 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
             m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
             m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
+    bg0 = np.float32(background[0]); bg1 = np.float32(background[1]); bg2 = np.float32(background[2])
+    filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
     for j in range(j0, j1):
         n = 0
         for i in range(W):
@@ -220,11 +238,11 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                                 o[j, i, d] = 0.0
             continue
         if not want_aovs:
-            for i in range(W):
-                miss = S - hits[i]
-                for d in range(3):
-                    rgb[j, i, d] = miss * background[d]
-            if S > 1:
+            if S == 1:
+                # The background everywhere; the samples that hit overwrite it below.
+                for i in range(W):
+                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
+            else:
                 for i in range(W):
                     acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0
         for k0 in range(0, n, BLOCK):
@@ -243,48 +261,55 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                                                            R[R_V, k], R[R_V + 1, k], R[R_V + 2, k], eye, fwd, ortho)
                 R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
                 R[R_V, k] = v0; R[R_V + 1, k] = v1; R[R_V + 2, k] = v2
-            # The block's one model (MODEL_ANY where they differ), its one exponent (−1 where
-            # they differ) and whether every exponent is whole.
+            # The block's one material where it has one: its numbers fill R's material rows
+            # once, for this block and the next ones of the same material.
             m = tri_material[TRI[k0]]
-            block_model = m_model[m]
-            block_pw = m_whole[m]
-            block_whole = True
+            one = True
             for k in range(nb):
-                m = tri_material[TRI[k0 + k]]
-                R[R_MODEL, k] = m_model[m]
-                R[R_PW, k] = m_whole[m]
-                if m_model[m] != block_model:
-                    block_model = MODEL_ANY
-                if m_whole[m] != block_pw:
-                    block_pw = -1
-                if m_whole[m] < 0:
-                    block_whole = False
-                R[R_PE, k] = m_num[m, 0]
-                R[R_SF, k] = m_num[m, 1]
-                R[R_T, k] = m_num[m, 2]
-                R[R_T + 1, k] = m_num[m, 3]
-                R[R_T + 2, k] = m_num[m, 4]
-                R[R_KD, k] = m_num[m, 5]; R[R_KD + 1, k] = m_num[m, 6]; R[R_KD + 2, k] = m_num[m, 7]
-                R[R_KS, k] = m_num[m, 8]; R[R_KS + 1, k] = m_num[m, 9]; R[R_KS + 2, k] = m_num[m, 10]
+                if tri_material[TRI[k0 + k]] != m:
+                    one = False
+            if one:
+                block_model = m_model[m]
+                block_pw = m_whole[m]
+                block_whole = m_whole[m] >= 0
+                if filled != m:
+                    for k in range(BLOCK):
+                        _material_column(R, k, m, m_model, m_whole, m_num)
+                    filled = m
+            else:
+                # The block's models (MODEL_ANY where they differ) and whether every exponent
+                # is whole; each sample's numbers.
+                block_model = m_model[m]
+                block_pw = -1
+                block_whole = True
+                for k in range(nb):
+                    mk = tri_material[TRI[k0 + k]]
+                    _material_column(R, k, mk, m_model, m_whole, m_num)
+                    if m_model[mk] != block_model:
+                        block_model = MODEL_ANY
+                    if m_whole[mk] < 0:
+                        block_whole = False
+                filled = -1
             for c in range(R_T + 3, R_T + 12):
                 for k in range(nb):
                     R[c, k] = 0.0
-            if want_aovs or want_depth:
+            if want_depth:
+                for k in range(nb):
+                    e0 = R[R_X, k] - eye0
+                    e1 = R[R_X + 1, k] - eye1
+                    e2 = R[R_X + 2, k] - eye2
+                    R[R_D, k] = (e0 * fw0 + e1 * fw1 + e2 * fw2) if ortho else math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+                for k in range(nb):
+                    dsum[PI[k0 + k]] += R[R_D, k]
+            if want_aovs:
                 for k in range(nb):
                     i = PI[k0 + k]
-                    if want_aovs:
-                        acc[i, 12] += R[R_N, k]
-                        acc[i, 13] += R[R_N + 1, k]
-                        acc[i, 14] += R[R_N + 2, k]
-                        m = tri_material[TRI[k0 + k]]
-                        for d in range(3):
-                            acc[i, 15 + d] += materials[m, M_KD + d]
-                    if want_depth:
-                        e0 = R[R_X, k] - eye[0]
-                        e1 = R[R_X + 1, k] - eye[1]
-                        e2 = R[R_X + 2, k] - eye[2]
-                        dsum[i] += (e0 * fwd[0] + e1 * fwd[1] + e2 * fwd[2]) if ortho else math.sqrt(
-                            e0 * e0 + e1 * e1 + e2 * e2)
+                    acc[i, 12] += R[R_N, k]
+                    acc[i, 13] += R[R_N + 1, k]
+                    acc[i, 14] += R[R_N + 2, k]
+                    m = tri_material[TRI[k0 + k]]
+                    for d in range(3):
+                        acc[i, 15 + d] += materials[m, M_KD + d]
             for li in range(L):
                 kind = lights[li, L_TYPE]
                 q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]

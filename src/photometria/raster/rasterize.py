@@ -206,6 +206,7 @@ def piece_boxes(piece_x, piece_y, W, H, off_min_x, off_max_x, off_min_y, off_max
 # Triangles at least this many pixels wide walk each row only over a span found from the edge
 # functions (with a pixel to spare on each side); narrower ones test their whole box.
 SPAN_WIDTH = 8
+RUN = 64  # pixels of a wide triangle's row tested at a time
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -225,13 +226,13 @@ def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key, span):
+          sample_off, g_tri, g_b1, g_b2, g_key, span, run):
     """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
 
     Each sample is tested with the edge functions, whatever the order: a sample position's
     terms that do not change along a row are computed once per row (the same numbers), and a
     wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``).
-    ``span[j]`` grows to hold the pixels of row j it tests."""
+    ``span[j]`` grows to hold the pixels of row j it tests; ``run`` (3, RUN): scratch."""
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     if area == 0.0:
         return
@@ -266,6 +267,32 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                 span[j, 0] = ia
             if ib > span[j, 1]:
                 span[j, 1] = ib
+            if wide and piece < 0:
+                # A run of pixels at a time: first the edge functions, the depth key and the
+                # barycentrics of every pixel (one loop on SIMD lanes, into ``run``), then the
+                # depth test and the writes. The same numbers as the loop below.
+                for r0 in range(ia, ib + 1, RUN):
+                    m = min(RUN, ib + 1 - r0)
+                    for q in range(m):
+                        px = (r0 + q) + ox
+                        l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
+                        l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
+                        l2 = 1.0 - l0 - l1
+                        outside = (l0 < 0.0) | (l1 < 0.0) | (l2 < 0.0)
+                        key = -(l0 * z0 + l1 * z1 + l2 * z2) if ortho else l0 * w0 + l1 * w1 + l2 * w2
+                        run[0, q] = -np.inf if outside else key
+                        run[1, q] = l1 if ortho else l1 * w1 / key
+                        run[2, q] = l2 if ortho else l2 * w2 / key
+                    for q in range(m):
+                        key = run[0, q]
+                        i = r0 + q
+                        if key <= g_key[j, i, s]:
+                            continue
+                        g_key[j, i, s] = key
+                        g_tri[j, i, s] = t
+                        g_b1[j, i, s] = run[1, q]
+                        g_b2[j, i, s] = run[2, q]
+                continue
             for i in range(ia, ib + 1):
                 px = i + ox
                 # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
@@ -321,6 +348,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
             span[j, 0] = W
             span[j, 1] = -1
     n_tris = F.shape[0]
+    run = np.empty((3, RUN))
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     # Whose band is it: a table, not an integer division per triangle (a million of them).
     mine = np.zeros(n_bands, dtype=np.bool_)
@@ -344,7 +372,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
                 w0 = 1.0 / zc[a]; w1 = 1.0 / zc[b]; w2 = 1.0 / zc[c]
             _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
                   i0, box[t, 1], max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key, span)
+                  sample_off, g_tri, g_b1, g_b2, g_key, span, run)
     for q in range(piece_tri.shape[0]):
         i0 = piece_box[q, 0]
         if i0 < 0:
@@ -358,7 +386,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
                   piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1],
                   max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key, span)
+                  sample_off, g_tri, g_b1, g_b2, g_key, span, run)
 
 
 def _scratch(state, name, shape, dtype):
