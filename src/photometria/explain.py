@@ -16,7 +16,7 @@ import numpy as np
 from .errors import PhotometriaError
 from .raster.area import _shade_area_chunk
 from .raster.rasterize import rasterize
-from .raster.bundles import FrameBuffers, GBufferArrays, RasterMesh, RasterView, ShadingPoints
+from .raster.bundles import FrameBuffers, GBufferArrays, PlacedPoints, RasterMesh, RasterView, ShadingPoints
 from .raster.resolve import AOV_CHANNELS, resolve
 from .raster.points import place_points
 from .sampling.pixel import pixel_sample_offsets
@@ -215,8 +215,8 @@ def shade_area_lights_at(cs, ray_scene, px, terms, normalized, threads):
     if not cs.n_area_lights:
         return
     for j, q in enumerate(px.q):
-        _shade_area_chunk(cs, ray_scene, px.X[j:j + 1], px.NS[j:j + 1], px.NO[j:j + 1], px.V[j:j + 1],
-                          px.pmat[j:j + 1], px.ptex[j:j + 1], terms[j:j + 1], normalized, threads, q)
+        pts = PlacedPoints(px.X[j:j + 1], px.NS[j:j + 1], px.NO[j:j + 1], px.V[j:j + 1], px.pmat[j:j + 1])
+        _shade_area_chunk(cs, ray_scene, pts, px.ptex[j:j + 1], terms[j:j + 1], normalized, threads, q)
 
 
 def _entry(kind, index, n, v, l, E, visible, ch) -> dict:

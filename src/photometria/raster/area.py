@@ -24,24 +24,27 @@ from ..shading.models import INV_PI
 from ..shading.models.dispatch import diffuse_factor, has_specular, lambertian, specular_factor, specular_lobe
 from ..shading.records import A_RADIANCE, A_VERT_COUNT, M_KD, M_KS, M_MODEL, M_P, M_PARAM
 from ..sampling.rng import hash_uniform
+from .bundles import AreaIntegrals, AreaLightSet, AreaRays, PlacedPoints
 from .parallel import run_chunks
 
 
 @njit(cache=True, nogil=True)
-def unshadowed_area_terms(chunk, n_chunks, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris,
-                          normalized, p_max, max_vertices, I1, D, S):
-    """I1[q, a], D[q, a], S[q, a]: the projected solid angle, diffuse and specular integrals of light
-    a at point q (``area_exact.area_light_terms``), for the points of this chunk (``parallel.run_chunks``)."""
+def unshadowed_area_terms(chunk, n_chunks, pts, materials, area, normalized, p_max, max_vertices, ints):
+    """ints.I1[q, a], ints.D[q, a], ints.S[q, a]: the projected solid angle, diffuse and specular
+    integrals of light a at point q (``area_exact.area_light_terms``), for the points ``pts`` of
+    this chunk (``parallel.run_chunks``); the bundles are those of raster/bundles.py."""
     sc = make_scratch(p_max, max_vertices)
-    for q in range(chunk * X.shape[0] // n_chunks, (chunk + 1) * X.shape[0] // n_chunks):
-        _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc,
-                          I1, D, S)
+    for q in range(chunk * pts.X.shape[0] // n_chunks, (chunk + 1) * pts.X.shape[0] // n_chunks):
+        _unshadowed_point(q, pts, materials, area, normalized, sc, ints)
 
 
 @njit(cache=True)
-def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, area_tris, normalized, sc, I1, D, S):
+def _unshadowed_point(q, pts, materials, area, normalized, sc, ints):
     """One shading point's row of I1, D and S (see unshadowed_area_terms)."""
-    mat = materials[pmat[q]]
+    X, NS, V = pts.X, pts.NS, pts.V
+    area_lights, area_vertices, area_tris = area.records, area.vertices, area.tris
+    I1, D, S = ints.I1, ints.D, ints.S
+    mat = materials[pts.pmat[q]]
     model = int(mat[M_MODEL])
     black = True
     for c in range(3):
@@ -59,14 +62,18 @@ def _unshadowed_point(q, X, NS, V, pmat, materials, area_lights, area_vertices, 
 
 
 @njit(cache=True, nogil=True)
-def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights, area_tris, area_tri_cdf, I1, S,
-                     n_samples, normalized, eps, q_offset, org, dirs, tfar, wd, ws, wf):
-    """N rays per (point, light) toward stratified points on the light, with the ratio weights:
-    ``wd`` the illuminance's (cos), ``ws`` the specular lobe's, and ``wf`` (where it has a row per
-    ray, i.e. some model's diffuse factor is not Lambert's 1) the diffuse term's own.
+def area_shadow_rays(chunk, n_chunks, pts, materials, area, ints, n_samples, normalized, eps, q_offset, rays):
+    """N = ``n_samples`` rays per (point, light) toward stratified points on the light, into the
+    bundle ``rays``, with the ratio weights: ``wd`` the illuminance's (cos), ``ws`` the specular
+    lobe's, and ``wf`` (where it has a row per ray, i.e. some model's diffuse factor is not
+    Lambert's 1) the diffuse term's own. ``q_offset``: the first point's index in the frame.
 
     Rays that cannot matter get tfar = 0 (Embree then reports them unoccluded) and zero weights.
     """
+    X, NS, NO, V, pmat = pts.X, pts.NS, pts.NO, pts.V, pts.pmat
+    area_lights, area_tris, area_tri_cdf = area.records, area.tris, area.tri_cdf
+    I1, S = ints.I1, ints.S
+    org, dirs, tfar, wd, ws, wf = rays.org, rays.dirs, rays.tfar, rays.wd, rays.ws, rays.wf
     own_diffuse = wf.shape[0] == wd.shape[0]
     P = X.shape[0]
     A = area_lights.shape[0]
@@ -146,10 +153,14 @@ def area_shadow_rays(chunk, n_chunks, X, NS, NO, V, pmat, materials, area_lights
 
 
 @njit(cache=True, nogil=True)
-def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, D, S, occluded, wd, ws, wf, n_samples,
-                   shadows, normalized, terms):
+def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area, ints, occluded, rays, n_samples, shadows,
+                   normalized, terms):
     """terms[q] += the area lights' diffuse, specular and illuminance, shadowed by the ratio estimator
-    (``ptex`` (P, 3): the kd texture colour at each point, ones where untextured)."""
+    over each ray's ``occluded`` answer (``ptex`` (P, 3): the kd texture colour at each point, ones
+    where untextured)."""
+    area_lights = area.records
+    I1, D, S = ints.I1, ints.D, ints.S
+    wd, ws, wf = rays.wd, rays.ws, rays.wf
     own_diffuse = wf.shape[0] == wd.shape[0]
     P = I1.shape[0]
     A = I1.shape[1]
@@ -190,39 +201,40 @@ def add_area_terms(chunk, n_chunks, pmat, ptex, materials, area_lights, I1, D, S
                 terms[q, 6 + c] += mat[M_KS + c] * spec_factor * L * S[q, a] * rs
 
 
-def shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized: bool, threads: int):
+def shade_area_lights(cs, ray_scene, pts: PlacedPoints, ptex, terms, normalized: bool, threads: int):
     """Add every area light's contribution to the shading points' terms (in place).
 
     Points go in chunks so that the shadow-ray batch (points × lights × area_samples rays) stays
     within ``CHUNK_RAYS`` rays of memory whatever the image size.
     """
-    P, A = X.shape[0], cs.n_area_lights
+    P, A = pts.X.shape[0], cs.n_area_lights
     if P == 0 or A == 0:
         return
     step = max(1, CHUNK_RAYS // (A * cs.settings.area_samples))
     for q0 in range(0, P, step):
         q1 = min(P, q0 + step)
-        _shade_area_chunk(cs, ray_scene, X[q0:q1], NS[q0:q1], NO[q0:q1], V[q0:q1], pmat[q0:q1], ptex[q0:q1],
-                          terms[q0:q1], normalized, threads, q0)
+        _shade_area_chunk(cs, ray_scene, PlacedPoints(*(a[q0:q1] for a in pts)), ptex[q0:q1], terms[q0:q1],
+                          normalized, threads, q0)
 
 
 CHUNK_RAYS = 1 << 22
 
 
-def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized, threads, q_offset):
+def _shade_area_chunk(cs, ray_scene, pts, ptex, terms, normalized, threads, q_offset):
+    """``shade_area_lights`` for the points ``pts`` (a PlacedPoints) whose first is point
+    ``q_offset`` of the frame."""
     st = cs.settings
-    P, A = X.shape[0], cs.n_area_lights
+    P, A = pts.X.shape[0], cs.n_area_lights
     if P == 0 or A == 0:
         return
-    I1 = np.zeros((P, A))
-    D = np.zeros((P, A))
-    S = np.zeros((P, A))
+    ints = AreaIntegrals(np.zeros((P, A)), np.zeros((P, A)), np.zeros((P, A)))
+    area = AreaLightSet(cs.area_lights, cs.area_vertices, cs.area_tris, cs.area_tri_cdf)
     p_max = int(min(max(cs.materials[:, M_P].max(), 0.0), 4096.0)) if cs.materials.shape[0] else 0
     max_vertices = int(cs.area_lights[:, A_VERT_COUNT].max())
     # Chunks of points on the thread pool (serial nogil kernels compile far faster than parallel=True).
     n_chunks = max(1, min(P, 4 * threads))
-    run_chunks(unshadowed_area_terms, n_chunks, threads, X, NS, V, pmat, cs.materials, cs.area_lights,
-               cs.area_vertices, cs.area_tris, normalized, p_max, max_vertices, I1, D, S)
+    run_chunks(unshadowed_area_terms, n_chunks, threads, pts, cs.materials, area, normalized, p_max, max_vertices,
+               ints)
     N = st.area_samples
     shadows = st.shadows and ray_scene is not None
     n_rays = P * A * N if shadows else 1
@@ -234,12 +246,13 @@ def _shade_area_chunk(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, normalized
     # The diffuse term's own ratio weights, only where some material's diffuse factor is not 1.
     own_diffuse = any(not lambertian.py_func(int(m[M_MODEL]), m[M_PARAM], m[M_PARAM + 1]) for m in cs.materials)
     wf = np.zeros(n_rays if own_diffuse and n_rays > 1 else 1)
+    rays = AreaRays(org, dirs, tfar, wd, ws, wf)
     occluded = np.zeros(n_rays, dtype=np.bool_)
     if shadows:
-        run_chunks(area_shadow_rays, n_chunks, threads, X, NS, NO, V, pmat, cs.materials, cs.area_lights, cs.area_tris,
-                   cs.area_tri_cdf, I1, S, N, normalized, 1e-5 * cs.extent, q_offset, org, dirs, tfar, wd, ws, wf)
+        run_chunks(area_shadow_rays, n_chunks, threads, pts, cs.materials, area, ints, N, normalized,
+                   1e-5 * cs.extent, q_offset, rays)
         active = tfar > 0
         if active.any():
             occluded[active] = ray_scene.occluded(org[active], dirs[active], tfar[active], threads)
-    run_chunks(add_area_terms, n_chunks, threads, pmat, ptex, cs.materials, cs.area_lights, I1, D, S, occluded, wd, ws,
-               wf, N, shadows, normalized, terms)
+    run_chunks(add_area_terms, n_chunks, threads, pts.pmat, ptex, cs.materials, area, ints, occluded, rays, N, shadows,
+               normalized, terms)

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-__all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers"]
+__all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers",
+           "PointPlaces", "PlacedPoints", "AreaLightSet", "AreaIntegrals", "AreaRays"]
 
 GBufferArrays = namedtuple("GBufferArrays", "tri b1 b2")
 GBufferArrays.__doc__ = """Per pixel sample (H, W, S): the triangle hit (int32, −1 for none) and its barycentrics b1, b2."""
@@ -44,3 +45,27 @@ FrameBuffers = namedtuple("FrameBuffers", "rgb chans depth want")
 FrameBuffers.__doc__ = """The outputs: rgb (H, W, 3) float32, the AOVs ``chans`` (a tuple of (H, W, 3) float32
 in ``resolve.AOV_CHANNELS`` order, 1×1×3 where not wanted), depth (H, W, or 1×1) and ``want``, one
 flag per channel and one more for depth."""
+
+PointPlaces = namedtuple("PointPlaces", "sample_point tri_point vert_point vert_material")
+PointPlaces.__doc__ = """Which shading points there are (``shade.assign_points``): each Phong sample's (H, W, S),
+flat triangle's (M,) and vertex side's (V, 2) point index (int64, −1: none), and the material row
+of each vertex's point (V,) int32."""
+
+PlacedPoints = namedtuple("PlacedPoints", "X NS NO V pmat")
+PlacedPoints.__doc__ = """The shading points themselves (``shade.fill_points``), (P, 3) each: position X (m), unit
+shading normal NS, unit offset normal NO (the geometric normal on the eye's side, for ray
+origins) and unit view vector V; and each point's material row pmat (P,) int32."""
+
+AreaLightSet = namedtuple("AreaLightSet", "records vertices tris tri_cdf")
+AreaLightSet.__doc__ = """The area lights as ``area.py`` reads them: records (A, AREA_COLS), their outline vertices,
+their sampling triangles (T, 3, 3) and each light's cumulative triangle-area CDF (T,)."""
+
+AreaIntegrals = namedtuple("AreaIntegrals", "I1 D S")
+AreaIntegrals.__doc__ = """Per (point, area light), (P, A): the unshadowed projected solid angle I1 (sr), diffuse
+integral D (sr) and specular integral S (``area_exact.area_light_terms``)."""
+
+AreaRays = namedtuple("AreaRays", "org dirs tfar wd ws wf")
+AreaRays.__doc__ = """The area lights' shadow rays, N per (point, light): origins (R, 3) m, unit directions (R, 3)
+and lengths (R,) m (float32, as Embree takes them), and the ratio estimator's weights (R,): the
+illuminance's wd, the specular lobe's ws, and the diffuse factor's own wf (a 1-element placeholder
+where every model's diffuse factor is Lambert's 1)."""

@@ -11,7 +11,9 @@ import numpy as np
 
 from ..shading.local import shade_points_chunk
 from ..shading.records import M_KD, REFLECTION_NORMALIZED, SHADING_GOURAUD
+from ..shading.bundles import Surfaces
 from .area import shade_area_lights
+from .bundles import GBufferArrays, PlacedPoints, PointPlaces, RasterMesh, RasterView
 from .parallel import run_chunks
 from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility, visibility_lights
@@ -32,14 +34,13 @@ def _place(cs, g, phong_points):
     sample_point, tri_point, vert_point, vert_material, n_points, VV = assign_points(
         g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
         phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)))
-    X = np.empty((n_points, 3))
-    NS = np.empty((n_points, 3))
-    NO = np.empty((n_points, 3))
-    V = np.empty((n_points, 3))
-    pmat = np.empty(n_points, dtype=np.int32)
-    fill_points(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG,
-                cs.tri_material, cam.eye, cam.forward, cam.orthographic, X, NS, NO, V, pmat)
-    return sample_point, tri_point, vert_point, X, NS, NO, V, pmat, VV
+    pts = PlacedPoints(np.empty((n_points, 3)), np.empty((n_points, 3)), np.empty((n_points, 3)),
+                       np.empty((n_points, 3)), np.empty(n_points, dtype=np.int32))
+    mesh = RasterMesh(F, P, N, NG, cs.tri_shading, cs.tri_material, cs.tri_light)
+    view = RasterView(cam.eye, cam.forward, cam.orthographic, np.asarray(cs.settings.background, dtype=np.float64))
+    fill_points(GBufferArrays(g.tri, g.b1, g.b2), PointPlaces(sample_point, tri_point, vert_point, vert_material),
+                mesh, view, pts)
+    return (sample_point, tri_point, vert_point) + tuple(pts) + (VV,)
 
 
 def _point_textures(cs, g, placed):
@@ -47,8 +48,9 @@ def _point_textures(cs, g, placed):
     n_points = X.shape[0]
     if any(m.kd_texture is not None for m in cs.material_list):
         ptex = np.empty((n_points, 3))
-        point_textures(g.tri, g.b1, g.b2, sample_point, tri_point, vert_point, cs.faces, cs.uvs, pmat, cs.materials,
-                       cs.textures, cs.tex_info, ptex)
+        places = PointPlaces(sample_point, tri_point, vert_point, np.zeros(1, dtype=np.int32))
+        point_textures(GBufferArrays(g.tri, g.b1, g.b2), places, cs.faces, cs.uvs, pmat,
+                       Surfaces(cs.materials, cs.textures, cs.tex_info), ptex)
         return ptex
     return np.ones((n_points, 3))  # untextured: kd as it is (and no kernel to compile)
 
@@ -92,8 +94,8 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
     if n_points:
         run_chunks(shade_points_chunk, max(1, min(4 * threads, n_points // 4096)), threads, X, NS, V, pmat, ptex,
                    cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
-        shade_area_lights(cs, ray_scene, X, NS, NO, V, pmat, ptex, terms, reflection == REFLECTION_NORMALIZED,
-                          threads)
+        shade_area_lights(cs, ray_scene, PlacedPoints(X, NS, NO, V, pmat), ptex, terms,
+                          reflection == REFLECTION_NORMALIZED, threads)
     albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
     if n_points == 0:
         # resolve indexes these only through points; keep them non-empty for its signature

@@ -136,9 +136,16 @@ def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n
 
 
 @njit(cache=True, parallel=True)
-def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_material, F, P, N, NG, tri_material,
-                eye, fwd, ortho, X, NS, NO, V, pmat):
-    """Position X, shading normal NS, offset normal NO (for shadow rays), view V and material of each point."""
+def fill_points(gb, places, mesh, view, out):
+    """Position X, shading normal NS, offset normal NO (for shadow rays), view V and material of
+    each point numbered in ``places``, into ``out`` (the bundles of raster/bundles.py:
+    GBufferArrays, PointPlaces, RasterMesh, RasterView, PlacedPoints)."""
+    g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
+    sample_point, tri_point, vert_point, vert_material = (places.sample_point, places.tri_point, places.vert_point,
+                                                          places.vert_material)
+    F, P, N, NG, tri_material = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals, mesh.tri_material
+    eye, fwd, ortho = view.eye, view.forward, view.orthographic
+    X, NS, NO, V, pmat = out.X, out.NS, out.NO, out.V, out.pmat
     H, W, S = sample_point.shape
     # Phong: per sample.
     for j in prange(H):
@@ -186,11 +193,16 @@ def fill_points(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, vert_mat
 
 
 @njit(cache=True, parallel=True)
-def point_textures(g_tri, g_b1, g_b2, sample_point, tri_point, vert_point, F, UV, pmat, materials,
-                   textures, tex_info, ptex):
+def point_textures(gb, places, F, UV, pmat, surfaces, ptex):
     """ptex (P, 3): the kd texture colour at each shading point, (1, 1, 1) where its material has
-    no texture. The texture coordinates are those of the point's position: a Phong sample's
-    perspective-correct interpolated (u, v), a flat triangle's centroid (u, v), a Gouraud vertex's."""
+    no texture (``gb`` GBufferArrays and ``places`` PointPlaces of raster/bundles.py, ``surfaces``
+    the Surfaces of shading/bundles.py; F the faces, UV the texture coordinates, pmat each
+    point's material). The texture coordinates are those of the point's position: a Phong
+    sample's perspective-correct interpolated (u, v), a flat triangle's centroid (u, v), a Gouraud
+    vertex's."""
+    g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
+    sample_point, tri_point, vert_point = places.sample_point, places.tri_point, places.vert_point
+    materials, textures, tex_info = surfaces.materials, surfaces.textures, surfaces.tex_info
     ptex[:] = 1.0
     if tex_info.shape[0] == 0:
         return
