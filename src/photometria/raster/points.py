@@ -11,7 +11,7 @@ import numpy as np
 
 from ..shading.local import shade_points_chunk
 from ..shading.records import M_KD, REFLECTION_NORMALIZED, SHADING_GOURAUD
-from ..shading.bundles import Surfaces
+from ..shading.bundles import ShadingSites, Surfaces
 from .area import shade_area_lights
 from .bundles import GBufferArrays, PlacedPoints, PointPlaces, RasterMesh, RasterView
 from .parallel import run_chunks
@@ -30,14 +30,13 @@ def place_points(cs, g, phong_points: bool):
 
 def _place(cs, g, phong_points):
     cam = cs.camera
-    P, N, F, NG = cs.positions, cs.normals, cs.faces, cs.face_normals
+    mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
+                      cs.tri_light)
+    view = RasterView(cam.eye, cam.forward, cam.orthographic, np.asarray(cs.settings.background, dtype=np.float64))
     sample_point, tri_point, vert_point, vert_material, n_points, VV = assign_points(
-        g.tri, cs.tri_shading, cs.tri_material, F, P, NG, cam.eye, cam.forward, cam.orthographic, P.shape[0],
-        phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)))
+        g.tri, mesh, view, phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)))
     pts = PlacedPoints(np.empty((n_points, 3)), np.empty((n_points, 3)), np.empty((n_points, 3)),
                        np.empty((n_points, 3)), np.empty(n_points, dtype=np.int32))
-    mesh = RasterMesh(F, P, N, NG, cs.tri_shading, cs.tri_material, cs.tri_light)
-    view = RasterView(cam.eye, cam.forward, cam.orthographic, np.asarray(cs.settings.background, dtype=np.float64))
     fill_points(GBufferArrays(g.tri, g.b1, g.b2), PointPlaces(sample_point, tri_point, vert_point, vert_material),
                 mesh, view, pts)
     return (sample_point, tri_point, vert_point) + tuple(pts) + (VV,)
@@ -92,8 +91,8 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
 
     terms = np.empty((n_points, 12))
     if n_points:
-        run_chunks(shade_points_chunk, max(1, min(4 * threads, n_points // 4096)), threads, X, NS, V, pmat, ptex,
-                   cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
+        run_chunks(shade_points_chunk, max(1, min(4 * threads, n_points // 4096)), threads,
+                   ShadingSites(X, NS, V, pmat, ptex), cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
         shade_area_lights(cs, ray_scene, PlacedPoints(X, NS, NO, V, pmat), ptex, terms,
                           reflection == REFLECTION_NORMALIZED, threads)
     albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))

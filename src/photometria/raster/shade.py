@@ -92,11 +92,17 @@ def vertex_side(NG, t, VV, k):
 
 
 @njit(cache=True)
-def assign_points(g_tri, tri_shading, tri_material, F, P, NG, eye, fwd, ortho, n_verts, phong_points, gouraud):
-    """Number the shading points: per flat triangle, per (vertex, side) for Gouraud, and per Phong
-    sample if ``phong_points`` (else sample_point is a 1×1×1 placeholder of −1: they are lit in
-    resolve). Also returns VV (V, 3), the view vector at every vertex where ``gouraud`` (a
-    1×3 placeholder otherwise), which decides a Gouraud corner's side (``vertex_side``)."""
+def assign_points(g_tri, mesh, view, phong_points, gouraud):
+    """Number the shading points of the G-buffer's triangles ``g_tri`` (H, W, S) of ``mesh`` (a
+    RasterMesh, raster/bundles.py) seen from ``view`` (a RasterView): per flat triangle, per
+    (vertex, side) for Gouraud, and per Phong sample if ``phong_points`` (else sample_point is a
+    1×1×1 placeholder of −1: they are lit in resolve). Also returns VV (V, 3), the view vector at
+    every vertex where ``gouraud`` (a 1×3 placeholder otherwise), which decides a Gouraud corner's
+    side (``vertex_side``)."""
+    F, P, NG, tri_shading, tri_material = mesh.faces, mesh.positions, mesh.face_normals, mesh.tri_shading, \
+        mesh.tri_material
+    eye, fwd, ortho = view.eye, view.forward, view.orthographic
+    n_verts = P.shape[0]
     H, W, S = g_tri.shape
     n_tris = F.shape[0]
     sample_point = np.full((H, W, S) if phong_points else (1, 1, 1), -1, dtype=np.int64)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-__all__ = ["Geometry", "Surfaces", "LightArrays"]
+__all__ = ["Geometry", "Surfaces", "LightArrays", "ShadingSites"]
 
 Geometry = namedtuple("Geometry", "positions normals faces face_normals tri_material tri_light uvs")
 Geometry.__doc__ = """World-space triangles: positions (V, 3) m, unit shading normals (V, 3), faces (M, 3) int32,
@@ -23,3 +23,8 @@ LightArrays = namedtuple("LightArrays", "punctual area area_tris area_tri_cdf ar
 LightArrays.__doc__ = """Punctual light records (L, LIGHT_COLS); area-light records (A, AREA_COLS), their sampling
 triangles (T, 3, 3) and per-light area CDF (T,); the CDF (A,) and probability (A,) of choosing
 each area light (∝ power); the ambient radiance ca and the background (3,) nits."""
+
+ShadingSites = namedtuple("ShadingSites", "X N V material tex")
+ShadingSites.__doc__ = """Points to shade one by one (``local.shade_points_chunk``): positions X (P, 3) m, unit
+shading normals N and unit view vectors V (P, 3), each point's material row (P,) and the kd
+texture colour at it (P, 3), ones where untextured."""

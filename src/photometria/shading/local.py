@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .bundles import ShadingSites
 from .lights import light_arrival_at
 from .models.dispatch import reflection_weights, specular_normalization
 from .records import M_KA, M_KA_TEXTURED, M_KD, M_KS, M_MODEL, M_P, M_PARAM, REFLECTION_CLASSIC
@@ -85,10 +86,10 @@ def shade_point(x0, x1, x2, n0, n1, n2, v0, v1, v2, mat, tex, lights, vis, refle
 
 
 @njit(cache=True, nogil=True)
-def shade_points_chunk(chunk, n_chunks, X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
-    """shade_sample for every row of a chunk: X, N, V are (P, 3) positions, shading normals and
-    view vectors, ``point_tex`` (P, 3) the kd texture colour at each point (ones where untextured),
+def shade_points_chunk(chunk, n_chunks, sites, materials, lights, vis, reflection, ca, terms):
+    """shade_sample for every row of a chunk of the points ``sites`` (a ShadingSites, bundles.py):
     ``vis`` (P, n_lights), ``terms`` (P, 12) the output."""
+    X, N, V, point_mat, point_tex = sites.X, sites.N, sites.V, sites.material, sites.tex
     P = X.shape[0]
     L = lights.shape[0]
     flat_vis = vis.reshape(vis.size)
@@ -102,5 +103,5 @@ def shade_points_chunk(chunk, n_chunks, X, N, V, point_mat, point_tex, materials
 
 def shade_points(X, N, V, point_mat, point_tex, materials, lights, vis, reflection, ca, terms):
     """``shade_points_chunk`` over all rows at once (for a few points: no threads)."""
-    shade_points_chunk(0, 1, X, N, V, point_mat, point_tex, materials, lights, np.ascontiguousarray(vis),
+    shade_points_chunk(0, 1, ShadingSites(X, N, V, point_mat, point_tex), materials, lights, np.ascontiguousarray(vis),
                        reflection, ca, terms)
