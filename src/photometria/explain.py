@@ -24,6 +24,7 @@ from .raster.shade import gouraud_side
 from .raster.shadows import light_visibility
 from .shading.lights import light_arrival
 from .shading.local import shade_points
+from .shading.models import all_params
 from .shading.records import (A_CENTER, A_RADIANCE, AREA_COLS, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT,
                               M_KD, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_FLAT, SHADING_PHONG)
 from .geometry.transforms import unit
@@ -32,6 +33,11 @@ __all__ = ["explain_pixel"]
 
 _CH = {name: 3 * k for k, name in enumerate(AOV_CHANNELS)}
 _LIGHT_TYPES = {LIGHT_POINT: "point", LIGHT_SPOT: "spot", LIGHT_DIRECTIONAL: "directional"}
+
+
+def _key_value(value):
+    """A Material key's value as pick reports it: a colour as a list, a number as a float."""
+    return _vec(value) if isinstance(value, (tuple, list, np.ndarray)) else float(value)
 
 
 def _vec(a) -> list:
@@ -201,8 +207,9 @@ def explain_pixel(cs, ray_scene, threads: int, x: int, y: int, scene=None) -> di
         "shading": {0: "flat", 1: "gouraud", 2: "phong"}[px.mode],
         "shading_points": [_vec(p) for p in px.X],
         "reflection": st.reflection,
+        # Every model's keys (ks, p, roughness, …), as the model registry lists them.
         "material": {"name": material.name, "model": model, "ka": _vec(material.ka), "kd": _vec(material.kd),
-                     "ks": _vec(material.ks), "p": float(material.p), "roughness": float(material.roughness)},
+                     **{key: _key_value(getattr(material, key)) for key in all_params()}},
         "ambient": _vec(ch_amb[_CH["ambient"]:_CH["ambient"] + 3]),
         "emission": _vec(chans[_CH["emission"]:_CH["emission"] + 3]),
         "lights": entries,
