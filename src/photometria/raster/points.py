@@ -19,22 +19,22 @@ from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility, visibility_lights
 
 
-def place_points(cs, g, phong_points: bool):
+def place_points(cs, g, phong_points: bool, threads: int = 1):
     """Number the shading points of the G-buffer ``g`` and place them: (sample_point, tri_point,
     vert_point, X, NS, NO, V, pmat, ptex) — positions, shading and offset normals, view vectors,
     materials and kd-texture colours of each point (see ``shade.py``). ``explain`` uses it too, so
     that a picked pixel's points are the very ones its frame lit."""
-    placed = _place(cs, g, phong_points)
+    placed = _place(cs, g, phong_points, threads)
     return placed[:8] + (_point_textures(cs, g, placed),)
 
 
-def _place(cs, g, phong_points):
+def _place(cs, g, phong_points, threads):
     cam = cs.camera
     mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
                       cs.tri_light)
     view = RasterView(cam.eye, cam.forward, cam.orthographic, np.asarray(cs.settings.background, dtype=np.float64))
     sample_point, tri_point, vert_point, vert_material, n_points, VV = assign_points(
-        g.tri, mesh, view, phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)))
+        g.tri, mesh, view, phong_points, bool(np.any(cs.tri_shading == SHADING_GOURAUD)), threads)
     pts = PlacedPoints(np.empty((n_points, 3)), np.empty((n_points, 3)), np.empty((n_points, 3)),
                        np.empty((n_points, 3)), np.empty(n_points, dtype=np.int32))
     fill_points(GBufferArrays(g.tri, g.b1, g.b2), PointPlaces(sample_point, tri_point, vert_point, vert_material),
@@ -67,7 +67,7 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
     st = cs.settings
     placed = reuse.placed if reuse is not None else None
     if placed is None:
-        placed = _place(cs, g, phong_points)
+        placed = _place(cs, g, phong_points, threads)
         if reuse is not None:
             reuse.placed = placed
     sample_point, tri_point, vert_point, X, NS, NO, V, pmat, VV = placed

@@ -97,6 +97,12 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     if needs_points:
         from .resolve import shade_resolve
         pts = ShadingPoints(sample_point, tri_point, vert_point, terms, NS, X, albedo, VV)
+        # Every sample reads shading points (no Phong sample lit in resolve), and nothing but the
+        # colour and depth is asked for: the gathering alone, row by row (point_rows.py).
+        only_points = ((phong_points or not bool(np.any(cs.tri_shading == SHADING_PHONG)))
+                       and not want[:-1].any() and cs.n_area_lights == 0)
+        if only_points:
+            from .point_rows import resolve_point_rows
 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
@@ -104,8 +110,10 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
             trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
         if not needs_points:
             shade_phong_rows(j0, j1, gb, mesh, lit, shadow, rview, out)
-            return
-        shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
+        elif only_points:
+            resolve_point_rows(j0, j1, gb, mesh, pts, rview, out)
+        else:
+            shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
     run_chunks(chunk, n_chunks, threads)
     if commit is not None:

@@ -19,6 +19,7 @@ from numba import njit, prange
 
 from ..shading.records import M_KD_TEXTURE, SHADING_FLAT, SHADING_PHONG
 from ..shading.texture import sample_texture
+from .parallel import run_chunks
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -91,54 +92,118 @@ def vertex_side(NG, t, VV, k):
     return 1 if NG[t, 0] * VV[k, 0] + NG[t, 1] * VV[k, 1] + NG[t, 2] * VV[k, 2] < 0.0 else 0
 
 
-@njit(cache=True)
-def assign_points(g_tri, mesh, view, phong_points, gouraud):
+def assign_points(g_tri, mesh, view, phong_points, gouraud, threads=1):
     """Number the shading points of the G-buffer's triangles ``g_tri`` (H, W, S) of ``mesh`` (a
     RasterMesh, raster/bundles.py) seen from ``view`` (a RasterView): per flat triangle, per
     (vertex, side) for Gouraud, and per Phong sample if ``phong_points`` (else sample_point is a
     1×1×1 placeholder of −1: they are lit in resolve). Also returns VV (V, 3), the view vector at
     every vertex where ``gouraud`` (a 1×3 placeholder otherwise), which decides a Gouraud corner's
-    side (``vertex_side``)."""
-    F, P, NG, tri_shading, tri_material = mesh.faces, mesh.positions, mesh.face_normals, mesh.tri_shading, \
-        mesh.tri_material
-    eye, fwd, ortho = view.eye, view.forward, view.orthographic
-    n_verts = P.shape[0]
+    side (``vertex_side``).
+
+    Returns (sample_point, tri_point, vert_point, vert_material, n_points, VV). The numbering
+    depends on the frame only, not on the threads: the Phong samples in row order first, then the
+    flat triangles by index, then each vertex's sides by index. A vertex belongs to one mesh part,
+    so to one material (``vert_material``)."""
     H, W, S = g_tri.shape
-    n_tris = F.shape[0]
+    n_tris, n_verts = mesh.faces.shape[0], mesh.positions.shape[0]
     sample_point = np.full((H, W, S) if phong_points else (1, 1, 1), -1, dtype=np.int64)
     tri_point = np.full(n_tris, -1, dtype=np.int64)
     vert_point = np.full((n_verts, 2), -1, dtype=np.int64)
     vert_material = np.zeros(n_verts, dtype=np.int32)
     VV = np.zeros((n_verts if gouraud else 1, 3))
-    if gouraud:
-        for k in range(n_verts):
-            v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
-            VV[k, 0] = v0; VV[k, 1] = v1; VV[k, 2] = v2
-    n = 0
-    for j in range(H):
+    if gouraud and n_verts:
+        run_chunks(view_vectors, max(1, min(4 * threads, n_verts // 4096)), threads, mesh.positions, view, VV)
+    row_count = np.zeros(H, dtype=np.int64)
+    seen = np.zeros(n_tris, dtype=np.uint8)
+    vert_seen = np.zeros((n_verts, 2), dtype=np.uint8)
+    n_chunks = max(1, min(H, 4 * threads))
+    run_chunks(mark_samples, n_chunks, threads, g_tri, mesh.tri_shading, phong_points, row_count, seen)
+    if gouraud and n_tris:
+        run_chunks(mark_corners, max(1, min(4 * threads, n_tris // 4096)), threads, mesh, VV, seen, vert_seen,
+                   vert_material)
+    row_start = np.zeros(H, dtype=np.int64)
+    n = number_points(phong_points, row_count, row_start, mesh.tri_shading, seen, tri_point, vert_seen, vert_point)
+    if phong_points:
+        run_chunks(number_samples, n_chunks, threads, g_tri, mesh.tri_shading, row_start, sample_point)
+    return sample_point, tri_point, vert_point, vert_material, n, VV
+
+
+@njit(cache=True, nogil=True)
+def view_vectors(chunk, n_chunks, P, view, VV):
+    """VV[k]: the view vector at vertex k, for the vertices of this chunk."""
+    eye, fwd, ortho = view.eye, view.forward, view.orthographic
+    for k in range(chunk * P.shape[0] // n_chunks, (chunk + 1) * P.shape[0] // n_chunks):
+        v0, v1, v2 = view_vector(P[k, 0], P[k, 1], P[k, 2], eye, fwd, ortho)
+        VV[k, 0] = v0; VV[k, 1] = v1; VV[k, 2] = v2
+
+
+@njit(cache=True, nogil=True)
+def mark_samples(chunk, n_chunks, g_tri, tri_shading, phong_points, row_count, seen):
+    """For the rows of this chunk: row_count[j], the Phong samples of row j (if ``phong_points``),
+    and seen[t] = 1 for each flat or Gouraud triangle a sample sees (threads only ever write 1)."""
+    H, W, S = g_tri.shape
+    for j in range(chunk * H // n_chunks, (chunk + 1) * H // n_chunks):
+        c = 0
         for i in range(W):
             for s in range(S):
                 t = g_tri[j, i, s]
                 if t < 0:
                     continue
-                mode = tri_shading[t]
-                if mode == SHADING_PHONG:
-                    if phong_points:
-                        sample_point[j, i, s] = n
-                        n += 1
-                elif mode == SHADING_FLAT:
-                    if tri_point[t] < 0:
-                        tri_point[t] = n
-                        n += 1
-                else:
-                    for c in range(3):
-                        k = F[t, c]
-                        side = vertex_side(NG, t, VV, k)
-                        if vert_point[k, side] < 0:
-                            vert_point[k, side] = n
-                            vert_material[k] = tri_material[t]
-                            n += 1
-    return sample_point, tri_point, vert_point, vert_material, n, VV
+                if tri_shading[t] == SHADING_PHONG:
+                    c += 1
+                elif seen[t] == 0:
+                    seen[t] = 1
+        row_count[j] = c if phong_points else 0
+
+
+@njit(cache=True, nogil=True)
+def mark_corners(chunk, n_chunks, mesh, VV, seen, vert_seen, vert_material):
+    """vert_seen[k, side] = 1 for each corner of a seen Gouraud triangle of this chunk, on the side
+    it is seen from (``vertex_side``), and the vertex's material."""
+    F, NG, tri_shading, tri_material = mesh.faces, mesh.face_normals, mesh.tri_shading, mesh.tri_material
+    for t in range(chunk * F.shape[0] // n_chunks, (chunk + 1) * F.shape[0] // n_chunks):
+        if seen[t] == 0 or tri_shading[t] == SHADING_PHONG or tri_shading[t] == SHADING_FLAT:
+            continue
+        for c in range(3):
+            k = F[t, c]
+            vert_seen[k, vertex_side(NG, t, VV, k)] = 1
+            vert_material[k] = tri_material[t]
+
+
+@njit(cache=True, nogil=True)
+def number_points(phong_points, row_count, row_start, tri_shading, seen, tri_point, vert_seen, vert_point):
+    """The points' numbers: row_start[j] the first of row j's Phong samples (if ``phong_points``),
+    then tri_point for the seen flat triangles, then vert_point for the seen vertex sides.
+    Returns the number of points."""
+    n = 0
+    if phong_points:
+        for j in range(row_count.shape[0]):
+            row_start[j] = n
+            n += row_count[j]
+    for t in range(seen.shape[0]):
+        if seen[t] and tri_shading[t] == SHADING_FLAT:
+            tri_point[t] = n
+            n += 1
+    for k in range(vert_seen.shape[0]):
+        for side in range(2):
+            if vert_seen[k, side]:
+                vert_point[k, side] = n
+                n += 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def number_samples(chunk, n_chunks, g_tri, tri_shading, row_start, sample_point):
+    """sample_point for the Phong samples of this chunk's rows, from row_start on in row order."""
+    H, W, S = g_tri.shape
+    for j in range(chunk * H // n_chunks, (chunk + 1) * H // n_chunks):
+        n = row_start[j]
+        for i in range(W):
+            for s in range(S):
+                t = g_tri[j, i, s]
+                if t >= 0 and tri_shading[t] == SHADING_PHONG:
+                    sample_point[j, i, s] = n
+                    n += 1
 
 
 @njit(cache=True, parallel=True)
