@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..shading.records import SHADING_FLAT, SHADING_PHONG
-from .shade import gouraud_side, vertex_side
+from .shade import gouraud_side, interpolate_corners, vertex_side
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -105,15 +105,7 @@ def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
                 if tri_shading[t] == SHADING_PHONG and per_sample_points:
                     x0 = X[q, 0]; x1 = X[q, 1]; x2 = X[q, 2]
                 else:
-                    b1 = B1[k]
-                    b2 = B2[k]
-                    b0 = 1.0 - b1 - b2
-                    a = F[t, 0]
-                    b = F[t, 1]
-                    c = F[t, 2]
-                    x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
-                    x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
-                    x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
+                    x0, x1, x2 = interpolate_corners(t, B1[k], B2[k], F, P)
                 d0 = x0 - eye[0]
                 d1 = x1 - eye[1]
                 d2 = x2 - eye[2]

@@ -45,19 +45,23 @@ def gouraud_side(P, F, NG, t, c, eye, fwd, ortho):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def phong_interpolate(t, b1, b2, F, P, N):
-    """A Phong sample's position x and interpolated (not yet unit) normal, from its triangle t and
-    barycentrics (b1, b2): the gathering half of ``phong_point``."""
+def interpolate_corners(t, b1, b2, F, A):
+    """b0·A[a] + b1·A[b] + b2·A[c] over triangle t's corners a, b, c (b0 = 1 − b1 − b2): a sample's
+    position (A the vertex positions) or interpolated normal (A the vertex normals)."""
     b0 = 1.0 - b1 - b2
     a = F[t, 0]
     b = F[t, 1]
     c = F[t, 2]
-    x0 = b0 * P[a, 0] + b1 * P[b, 0] + b2 * P[c, 0]
-    x1 = b0 * P[a, 1] + b1 * P[b, 1] + b2 * P[c, 1]
-    x2 = b0 * P[a, 2] + b1 * P[b, 2] + b2 * P[c, 2]
-    n0 = b0 * N[a, 0] + b1 * N[b, 0] + b2 * N[c, 0]
-    n1 = b0 * N[a, 1] + b1 * N[b, 1] + b2 * N[c, 1]
-    n2 = b0 * N[a, 2] + b1 * N[b, 2] + b2 * N[c, 2]
+    return (b0 * A[a, 0] + b1 * A[b, 0] + b2 * A[c, 0], b0 * A[a, 1] + b1 * A[b, 1] + b2 * A[c, 1],
+            b0 * A[a, 2] + b1 * A[b, 2] + b2 * A[c, 2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def phong_interpolate(t, b1, b2, F, P, N):
+    """A Phong sample's position x and interpolated (not yet unit) normal, from its triangle t and
+    barycentrics (b1, b2): the gathering half of ``phong_point``."""
+    x0, x1, x2 = interpolate_corners(t, b1, b2, F, P)
+    n0, n1, n2 = interpolate_corners(t, b1, b2, F, N)
     return x0, x1, x2, n0, n1, n2
 
 
