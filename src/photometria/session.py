@@ -39,7 +39,8 @@ def thread_count(requested) -> int:
 def _saturate(a: np.ndarray) -> np.ndarray:
     """Radiance beyond float32's range (inputs near the 1e15 limits multiplied together) saturates
     at the largest float32 instead of becoming infinite (docs/errors.md: no infinity in an output)."""
-    if np.isinf(a).any():
+    # A finite maximum rules out any +inf without a full-frame temporary (nan or inf: look closer).
+    if a.size and not np.isfinite(a.max()) and np.isinf(a).any():
         a = np.minimum(a, np.finfo(np.float32).max)
     return a
 
