@@ -32,6 +32,8 @@ from .shade import phong_interpolate, phong_orient
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
 MODEL_ANY = -1               # a block whose samples' models differ
+WHOLE_BITS = 13              # the bits of a whole exponent up to MAX_WHOLE_EXPONENT = 2^12
+SHORT_BITS = 6               # those of the exponents below 64
 
 BLOCK = 128  # samples per block
 # The rows of the scratch array R: position, normal, view vector (the face normal until the
@@ -65,15 +67,16 @@ def _arrivals(kind, rec, ex, n, R):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _add_light(model, fractional, pw_block, n, normalized, R):
+def _add_light(model, fractional, bits, illuminance, pw_block, n, normalized, R):
     """One light's terms at the block's samples 0 … n−1 added to its sums, its l and E given.
 
     ``model``: the samples' one model code, or MODEL_ANY (each sample's own); ``fractional``:
-    some exponent is not whole (raised by pow); both are constants where this is inlined, so the
-    loop has no branch the compiler cannot turn into a select. ``pw_block``: the block's one
-    whole exponent, or −1 to read each sample's. The arithmetic is ``shade_sample``'s, in its
-    order: max(0, base)^p by the multiplications of ``models.positive_power`` (the bits above
-    p's highest multiply nothing in).
+    some exponent is not whole (raised by pow); ``bits``: how many bits a whole exponent may
+    have (SHORT_BITS or WHOLE_BITS); ``illuminance``: add to the illuminance sums (an AOV) too.
+    All four are constants where this is inlined, so the loop has no branch the compiler cannot
+    turn into a select. ``pw_block``: the block's one whole exponent, or −1 to read each
+    sample's. The arithmetic is ``shade_sample``'s, in its order: max(0, base)^p by the
+    multiplications of ``models.positive_power`` (the bits above p's highest multiply nothing in).
     """
     for k in range(n):
         lx = R[R_L, k]; ly = R[R_L + 1, k]; lz = R[R_L + 2, k]
@@ -104,20 +107,20 @@ def _add_light(model, fractional, pw_block, n, normalized, R):
         lobe = 1.0 if base > 0.0 else 0.0
         pb = base
         pw = pw_block if pw_block >= 0 else int(R[R_PW, k])
-        # WHOLE_BITS = 13 steps: the bits of a whole exponent up to MAX_WHOLE_EXPONENT = 2^12.
         lobe, pb = _square(lobe, pb, pw, 0)
         lobe, pb = _square(lobe, pb, pw, 1)
         lobe, pb = _square(lobe, pb, pw, 2)
         lobe, pb = _square(lobe, pb, pw, 3)
         lobe, pb = _square(lobe, pb, pw, 4)
         lobe, pb = _square(lobe, pb, pw, 5)
-        lobe, pb = _square(lobe, pb, pw, 6)
-        lobe, pb = _square(lobe, pb, pw, 7)
-        lobe, pb = _square(lobe, pb, pw, 8)
-        lobe, pb = _square(lobe, pb, pw, 9)
-        lobe, pb = _square(lobe, pb, pw, 10)
-        lobe, pb = _square(lobe, pb, pw, 11)
-        lobe, pb = _square(lobe, pb, pw, 12)
+        if bits > SHORT_BITS:
+            lobe, pb = _square(lobe, pb, pw, 6)
+            lobe, pb = _square(lobe, pb, pw, 7)
+            lobe, pb = _square(lobe, pb, pw, 8)
+            lobe, pb = _square(lobe, pb, pw, 9)
+            lobe, pb = _square(lobe, pb, pw, 10)
+            lobe, pb = _square(lobe, pb, pw, 11)
+            lobe, pb = _square(lobe, pb, pw, 12)
         if fractional:
             if pw < 0 and base > 0.0:
                 lobe = base ** R[R_PE, k]
@@ -129,9 +132,10 @@ def _add_light(model, fractional, pw_block, n, normalized, R):
         R[R_T + 6, k] += R[R_KS, k] * es0 * sp
         R[R_T + 7, k] += R[R_KS + 1, k] * es1 * sp
         R[R_T + 8, k] += R[R_KS + 2, k] * es2 * sp
-        R[R_T + 9, k] += ec0
-        R[R_T + 10, k] += ec1
-        R[R_T + 11, k] += ec2
+        if illuminance:
+            R[R_T + 9, k] += ec0
+            R[R_T + 10, k] += ec1
+            R[R_T + 11, k] += ec2
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -341,14 +345,21 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                 # n·l, the lobe and the sums, in one loop, the block's model known to the
                 # compiler where it has one (one base computed, not both); pow only in blocks
                 # with an exponent that is not whole.
+                # The common block, one exponent below 2^SHORT_BITS and no AOVs, has a loop of
+                # its own that skips the squarings no such exponent needs.
+                short = block_pw >= 0 and block_pw < (1 << SHORT_BITS) and not want_aovs
                 if not block_whole:
-                    _add_light(MODEL_ANY, True, -1, nb, normalized, R)
+                    _add_light(MODEL_ANY, True, WHOLE_BITS, True, -1, nb, normalized, R)
+                elif block_model == MODEL_BLINN_PHONG and short:
+                    _add_light(MODEL_BLINN_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
+                elif block_model == MODEL_PHONG and short:
+                    _add_light(MODEL_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
                 elif block_model == MODEL_BLINN_PHONG:
-                    _add_light(MODEL_BLINN_PHONG, False, block_pw, nb, normalized, R)
+                    _add_light(MODEL_BLINN_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
                 elif block_model == MODEL_PHONG:
-                    _add_light(MODEL_PHONG, False, block_pw, nb, normalized, R)
+                    _add_light(MODEL_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
                 else:
-                    _add_light(MODEL_ANY, False, block_pw, nb, normalized, R)
+                    _add_light(MODEL_ANY, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
             # The box filter: the block's samples back to their pixels.
             if want_aovs:
                 for k in range(nb):
