@@ -478,7 +478,10 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     piece_box = np.empty((piece_tri.shape[0], 4), dtype=np.int32)
     if piece_tri.shape[0]:
         piece_boxes(piece_x, piece_y, W, H, *bounds, piece_box)
-    n_chunks = max(1, min(threads, (H + BAND - 1) // BAND))
+    # More chunks than threads, so that a thread the machine holds back leaves its bands to the
+    # others; but every chunk walks all triangles, so fewer for large meshes.
+    per_thread = max(1, min(4, 250_000 // max(nt, 1)))
+    n_chunks = max(1, min(threads * per_thread, (H + BAND - 1) // BAND))
     run_chunks(raster_bands, n_chunks, threads, ScreenTriangles(F, sx, sy, zc, box),
                ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),
                np.ascontiguousarray(sample_off), cam.orthographic, zb)
