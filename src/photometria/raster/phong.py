@@ -253,12 +253,31 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             nb = min(BLOCK, n - k0)
             # Shading points, then materials, each in a loop of its own (branch-free: SIMD lanes).
             # (phong_point in two loops: the gathers, then the arithmetic.)
+            # (A run of samples of one triangle reads its corners once: the same products as
+            # ``shade.interpolate_corners``, in its order.)
+            last = -1
             for k in range(nb):
                 t = TRI[k0 + k]
-                x0, x1, x2, n0, n1, n2 = phong_interpolate(t, B1[k0 + k], B2[k0 + k], F, P, N)
-                R[R_X, k] = x0; R[R_X + 1, k] = x1; R[R_X + 2, k] = x2
-                R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
-                R[R_V, k] = NG[t, 0]; R[R_V + 1, k] = NG[t, 1]; R[R_V + 2, k] = NG[t, 2]
+                if t != last:
+                    last = t
+                    a = F[t, 0]; b = F[t, 1]; c = F[t, 2]
+                    pa0 = P[a, 0]; pa1 = P[a, 1]; pa2 = P[a, 2]
+                    pb0 = P[b, 0]; pb1 = P[b, 1]; pb2 = P[b, 2]
+                    pc0 = P[c, 0]; pc1 = P[c, 1]; pc2 = P[c, 2]
+                    na0 = N[a, 0]; na1 = N[a, 1]; na2 = N[a, 2]
+                    nb0 = N[b, 0]; nb1 = N[b, 1]; nb2 = N[b, 2]
+                    nc0 = N[c, 0]; nc1 = N[c, 1]; nc2 = N[c, 2]
+                    g0 = NG[t, 0]; g1 = NG[t, 1]; g2 = NG[t, 2]
+                b1 = B1[k0 + k]
+                b2 = B2[k0 + k]
+                b0 = 1.0 - b1 - b2
+                R[R_X, k] = b0 * pa0 + b1 * pb0 + b2 * pc0
+                R[R_X + 1, k] = b0 * pa1 + b1 * pb1 + b2 * pc1
+                R[R_X + 2, k] = b0 * pa2 + b1 * pb2 + b2 * pc2
+                R[R_N, k] = b0 * na0 + b1 * nb0 + b2 * nc0
+                R[R_N + 1, k] = b0 * na1 + b1 * nb1 + b2 * nc1
+                R[R_N + 2, k] = b0 * na2 + b1 * nb2 + b2 * nc2
+                R[R_V, k] = g0; R[R_V + 1, k] = g1; R[R_V + 2, k] = g2
             for k in range(nb):
                 n0, n1, n2, v0, v1, v2, sgn = phong_orient(R[R_X, k], R[R_X + 1, k], R[R_X + 2, k],
                                                            R[R_N, k], R[R_N + 1, k], R[R_N + 2, k],
