@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import mmap
-
 import numpy as np
 
 from ..sampling.pixel import pixel_sample_offsets
@@ -11,6 +9,7 @@ from ..shading.models import RASTER_ROWS_CODES
 from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
 from .bundles import FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ShadingPoints, ShadowMask
 from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key
+from .outputs import fill_rows, fresh_output
 from .parallel import run_chunks
 from .rasterize import rasterize
 from .phong import shade_phong_rows
@@ -23,27 +22,6 @@ RASTER_AOVS = AOV_CHANNELS + ("depth",)
 # the caches between its shadow rays and its shading, and there are enough chunks to keep every
 # thread busy.
 CHUNK_SAMPLES = 1 << 15
-
-
-# Output arrays of at least this many bytes are mapped by ``_output`` (below it, numpy's own).
-OUTPUT_MAP_BYTES = 1 << 22
-
-
-def _output(shape) -> np.ndarray:
-    """A fresh float32 output array (the caller keeps it; no later frame reuses it).
-
-    numpy asks the kernel for transparent huge pages for arrays of 4 MiB and more, and where
-    the machine's memory is fragmented, touching such pages for the first time waits for the
-    kernel to compact memory: 0.1–0.5 s for a 1080p frame's 33 MB on the project's shared VM,
-    several times a frame's work. An anonymous private mapping whose pages the kernel fills at
-    once (Linux's MAP_POPULATE, ordinary pages) costs a few milliseconds, every time. Elsewhere,
-    and for small arrays, numpy's."""
-    n = int(np.prod(shape)) * 4
-    flags = getattr(mmap, "MAP_POPULATE", 0)
-    if n < OUTPUT_MAP_BYTES or not flags:
-        return np.empty(shape, dtype=np.float32)
-    buf = mmap.mmap(-1, n, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | flags)
-    return np.frombuffer(buf, dtype=np.float32).reshape(shape)
 
 
 def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), state=None):
@@ -91,10 +69,10 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         tick("shading points")
         tick("shadows")
 
-    rgb = _output((H, W, 3))
+    rgb = fresh_output((H, W, 3))
     want = np.array([name in aovs for name in RASTER_AOVS], dtype=np.bool_)
-    chans = tuple(_output((H, W, 3) if w else (1, 1, 3)) for w in want[:-1])
-    depth = _output((H, W) if want[-1] else (1, 1))
+    chans = tuple(fresh_output((H, W, 3) if w else (1, 1, 3)) for w in want[:-1])
+    depth = fresh_output((H, W) if want[-1] else (1, 1))
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     L = cs.lights.shape[0]
@@ -129,6 +107,8 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
+        for a in (rgb, depth) + chans:
+            fill_rows(a, j0, j1)
         if inline_shadows and handle:
             trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
         if not needs_points:
