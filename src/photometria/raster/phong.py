@@ -134,6 +134,100 @@ def _add_light(model, fractional, pw_block, n, normalized, R):
         R[R_T + 11, k] += ec2
 
 
+@njit(cache=True, nogil=True)
+def material_table(materials, ca, normalized):
+    """Each material's numbers, once (the same products as per sample): its model code, its
+    exponent as a whole number (−1 where it is not one) and (K, 11) p, the specular factor
+    (1/π classic, else the normalization), ka·ca ×3, kd ×3, ks ×3 (0 for a model without a lobe)."""
+    K = materials.shape[0]
+    m_model = np.empty(K, dtype=np.int64)
+    m_whole = np.empty(K, dtype=np.int64)
+    m_num = np.empty((K, 11))
+    for m in range(K):
+        model = int(materials[m, M_MODEL])
+        p = materials[m, M_P]
+        m_model[m] = model
+        whole = -1
+        if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
+            whole = int(p)
+        m_whole[m] = whole
+        m_num[m, 0] = p
+        m_num[m, 1] = specular_normalization(model, p) if normalized else INV_PI
+        has_spec = model != MODEL_LAMBERT
+        for d in range(3):
+            m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
+            m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
+            m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    return m_model, m_whole, m_num
+
+
+@njit(cache=True, nogil=True, inline="always")
+def block_materials(MB, nb, m_model, m_whole, m_num, R):
+    """The block's material rows from its samples' materials MB[0 … nb−1] (``material_table``),
+    its sums zeroed but the ambient's; returns the block's one model (MODEL_ANY where they
+    differ), its one exponent (−1 where they differ) and whether every exponent is whole."""
+    m = MB[0]
+    block_model = m_model[m]
+    block_pw = m_whole[m]
+    block_whole = True
+    for k in range(nb):
+        m = MB[k]
+        R[R_MODEL, k] = m_model[m]
+        R[R_PW, k] = m_whole[m]
+        if m_model[m] != block_model:
+            block_model = MODEL_ANY
+        if m_whole[m] != block_pw:
+            block_pw = -1
+        if m_whole[m] < 0:
+            block_whole = False
+        R[R_PE, k] = m_num[m, 0]
+        R[R_SF, k] = m_num[m, 1]
+        R[R_T, k] = m_num[m, 2]
+        R[R_T + 1, k] = m_num[m, 3]
+        R[R_T + 2, k] = m_num[m, 4]
+        R[R_KD, k] = m_num[m, 5]; R[R_KD + 1, k] = m_num[m, 6]; R[R_KD + 2, k] = m_num[m, 7]
+        R[R_KS, k] = m_num[m, 8]; R[R_KS + 1, k] = m_num[m, 9]; R[R_KS + 2, k] = m_num[m, 10]
+    for c in range(R_T + 3, R_T + 12):
+        for k in range(nb):
+            R[c, k] = 0.0
+    return block_model, block_pw, block_whole
+
+
+@njit(cache=True, nogil=True, inline="always")
+def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, R):
+    """Light li's terms added to the block's sums (its visibility row R_W given)."""
+    kind = lights[li, L_TYPE]
+    q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]
+    a0 = lights[li, L_DIR]; a1 = lights[li, L_DIR + 1]; a2 = lights[li, L_DIR + 2]
+    c0 = lights[li, L_RGB]; c1 = lights[li, L_RGB + 1]; c2 = lights[li, L_RGB + 2]
+    falloff = lights[li, L_FALLOFF]
+    kc = lights[li, L_KC]; kl = lights[li, L_KL]; kq = lights[li, L_KQ]
+    rng = lights[li, L_RANGE]
+    cos_outer = lights[li, L_COS_OUTER]; cos_inner = lights[li, L_COS_INNER]
+    hard = lights[li, L_HARD_EDGE]; ex = lights[li, L_EXPONENT]
+    # The light's arrival at every sample, in a loop of its own for each kind of light: the kind
+    # (and a spot's exponent 0) known to the compiler leave no branch or pow in the loop.
+    rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
+    if kind == LIGHT_DIRECTIONAL:
+        _arrivals(LIGHT_DIRECTIONAL, rec, ex, nb, R)
+    elif kind == LIGHT_SPOT and ex == 0.0:
+        _arrivals(LIGHT_SPOT, rec, 0.0, nb, R)
+    elif kind == LIGHT_SPOT:
+        _arrivals(LIGHT_SPOT, rec, ex, nb, R)
+    else:
+        _arrivals(LIGHT_POINT, rec, ex, nb, R)
+    # n·l, the lobe and the sums, in one loop, the block's model known to the compiler where it
+    # has one (one base computed, not both); pow only in blocks with an exponent that is not whole.
+    if not block_whole:
+        _add_light(MODEL_ANY, True, -1, nb, normalized, R)
+    elif block_model == MODEL_BLINN_PHONG:
+        _add_light(MODEL_BLINN_PHONG, False, block_pw, nb, normalized, R)
+    elif block_model == MODEL_PHONG:
+        _add_light(MODEL_PHONG, False, block_pw, nb, normalized, R)
+    else:
+        _add_light(MODEL_ANY, False, block_pw, nb, normalized, R)
+
+
 # The numpy error model: a division by zero gives inf or nan (as IEEE arithmetic does) instead of
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
@@ -170,26 +264,8 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     acc = np.zeros((W, 21))
     hits = np.zeros(W, dtype=np.int64)
     dsum = np.zeros(W)
-    # Each material's numbers, once (the same products as per sample).
-    K = materials.shape[0]
-    m_model = np.empty(K, dtype=np.int64)
-    m_whole = np.empty(K, dtype=np.int64)
-    m_num = np.empty((K, 11))  # p, specular factor, ka·ca ×3, kd ×3, ks ×3
-    for m in range(K):
-        model = int(materials[m, M_MODEL])
-        p = materials[m, M_P]
-        m_model[m] = model
-        whole = -1
-        if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
-            whole = int(p)
-        m_whole[m] = whole
-        m_num[m, 0] = p
-        m_num[m, 1] = specular_normalization(model, p) if normalized else INV_PI
-        has_spec = model != MODEL_LAMBERT
-        for d in range(3):
-            m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
-            m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
-            m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    m_model, m_whole, m_num = material_table(materials, ca, normalized)
+    MB = np.empty(BLOCK, dtype=np.int64)  # the block's materials
     for j in range(j0, j1):
         n = 0
         for i in range(W):
@@ -243,32 +319,9 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                                                            R[R_V, k], R[R_V + 1, k], R[R_V + 2, k], eye, fwd, ortho)
                 R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
                 R[R_V, k] = v0; R[R_V + 1, k] = v1; R[R_V + 2, k] = v2
-            # The block's one model (MODEL_ANY where they differ), its one exponent (−1 where
-            # they differ) and whether every exponent is whole.
-            m = tri_material[TRI[k0]]
-            block_model = m_model[m]
-            block_pw = m_whole[m]
-            block_whole = True
             for k in range(nb):
-                m = tri_material[TRI[k0 + k]]
-                R[R_MODEL, k] = m_model[m]
-                R[R_PW, k] = m_whole[m]
-                if m_model[m] != block_model:
-                    block_model = MODEL_ANY
-                if m_whole[m] != block_pw:
-                    block_pw = -1
-                if m_whole[m] < 0:
-                    block_whole = False
-                R[R_PE, k] = m_num[m, 0]
-                R[R_SF, k] = m_num[m, 1]
-                R[R_T, k] = m_num[m, 2]
-                R[R_T + 1, k] = m_num[m, 3]
-                R[R_T + 2, k] = m_num[m, 4]
-                R[R_KD, k] = m_num[m, 5]; R[R_KD + 1, k] = m_num[m, 6]; R[R_KD + 2, k] = m_num[m, 7]
-                R[R_KS, k] = m_num[m, 8]; R[R_KS + 1, k] = m_num[m, 9]; R[R_KS + 2, k] = m_num[m, 10]
-            for c in range(R_T + 3, R_T + 12):
-                for k in range(nb):
-                    R[c, k] = 0.0
+                MB[k] = tri_material[TRI[k0 + k]]
+            block_model, block_pw, block_whole = block_materials(MB, nb, m_model, m_whole, m_num, R)
             if want_aovs or want_depth:
                 for k in range(nb):
                     i = PI[k0 + k]
@@ -286,44 +339,13 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                         dsum[i] += (e0 * fwd[0] + e1 * fwd[1] + e2 * fwd[2]) if ortho else math.sqrt(
                             e0 * e0 + e1 * e1 + e2 * e2)
             for li in range(L):
-                kind = lights[li, L_TYPE]
-                q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]
-                a0 = lights[li, L_DIR]; a1 = lights[li, L_DIR + 1]; a2 = lights[li, L_DIR + 2]
-                c0 = lights[li, L_RGB]; c1 = lights[li, L_RGB + 1]; c2 = lights[li, L_RGB + 2]
-                falloff = lights[li, L_FALLOFF]
-                kc = lights[li, L_KC]; kl = lights[li, L_KL]; kq = lights[li, L_KQ]
-                rng = lights[li, L_RANGE]
-                cos_outer = lights[li, L_COS_OUTER]; cos_inner = lights[li, L_COS_INNER]
-                hard = lights[li, L_HARD_EDGE]; ex = lights[li, L_EXPONENT]
                 if has_vis:
                     for k in range(nb):
                         R[R_W, k] = vis[li, j, pix[k0 + k]]
                 else:
                     for k in range(nb):
                         R[R_W, k] = 1.0
-                # The light's arrival at every sample, in a loop of its own for each kind of
-                # light: the kind (and a spot's exponent 0) known to the compiler leave no branch
-                # or pow in the loop.
-                rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
-                if kind == LIGHT_DIRECTIONAL:
-                    _arrivals(LIGHT_DIRECTIONAL, rec, ex, nb, R)
-                elif kind == LIGHT_SPOT and ex == 0.0:
-                    _arrivals(LIGHT_SPOT, rec, 0.0, nb, R)
-                elif kind == LIGHT_SPOT:
-                    _arrivals(LIGHT_SPOT, rec, ex, nb, R)
-                else:
-                    _arrivals(LIGHT_POINT, rec, ex, nb, R)
-                # n·l, the lobe and the sums, in one loop, the block's model known to the
-                # compiler where it has one (one base computed, not both); pow only in blocks
-                # with an exponent that is not whole.
-                if not block_whole:
-                    _add_light(MODEL_ANY, True, -1, nb, normalized, R)
-                elif block_model == MODEL_BLINN_PHONG:
-                    _add_light(MODEL_BLINN_PHONG, False, block_pw, nb, normalized, R)
-                elif block_model == MODEL_PHONG:
-                    _add_light(MODEL_PHONG, False, block_pw, nb, normalized, R)
-                else:
-                    _add_light(MODEL_ANY, False, block_pw, nb, normalized, R)
+                light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, R)
             # The box filter: the block's samples back to their pixels.
             if want_aovs:
                 for k in range(nb):
