@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 __all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers",
-           "PointPlaces", "PlacedPoints", "AreaLightSet", "AreaIntegrals", "AreaRays", "ScreenTriangles", "ClippedPieces",
-           "ZBuffer"]
+           "PointPlaces", "PlacedPoints", "AreaLightSet", "AreaIntegrals", "AreaRays", "ScreenTriangles",
+           "ClippedPieces", "ZBuffer"]
 
 GBufferArrays = namedtuple("GBufferArrays", "tri b1 b2")
 GBufferArrays.__doc__ = """Per pixel sample (H, W, S): the triangle hit (int32, −1 for none) and its barycentrics b1, b2."""

@@ -138,6 +138,33 @@ def _add_light(model, fractional, bits, illuminance, pw_block, n, normalized, R)
             R[R_T + 11, k] += ec2
 
 
+@njit(cache=True, nogil=True)
+def material_table(materials, ca, normalized):
+    """Each material's numbers, once (the same products as per sample): its model code, its
+    exponent as a whole number (−1 where it is not one) and (K, 11) p, the specular factor
+    (1/π classic, else the normalization), ka·ca ×3, kd ×3, ks ×3 (0 for a model without a lobe)."""
+    K = materials.shape[0]
+    m_model = np.empty(K, dtype=np.int64)
+    m_whole = np.empty(K, dtype=np.int64)
+    m_num = np.empty((K, 11))
+    for m in range(K):
+        model = int(materials[m, M_MODEL])
+        p = materials[m, M_P]
+        m_model[m] = model
+        whole = -1
+        if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
+            whole = int(p)
+        m_whole[m] = whole
+        m_num[m, 0] = p
+        m_num[m, 1] = specular_normalization(model, p) if normalized else INV_PI
+        has_spec = model != MODEL_LAMBERT
+        for d in range(3):
+            m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
+            m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
+            m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    return m_model, m_whole, m_num
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _material_column(R, k, m, m_model, m_whole, m_num):
     """Material m's numbers into column k of R's material rows (and the ambient sum)."""
@@ -150,6 +177,88 @@ def _material_column(R, k, m, m_model, m_whole, m_num):
     R[R_T + 2, k] = m_num[m, 4]
     R[R_KD, k] = m_num[m, 5]; R[R_KD + 1, k] = m_num[m, 6]; R[R_KD + 2, k] = m_num[m, 7]
     R[R_KS, k] = m_num[m, 8]; R[R_KS + 1, k] = m_num[m, 9]; R[R_KS + 2, k] = m_num[m, 10]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def block_materials(MB, nb, m_model, m_whole, m_num, filled, R):
+    """The block's material rows from its samples' materials MB[0 … nb−1] (``material_table``),
+    its sums zeroed but the ambient's. ``filled``: the material whose numbers fill the rows in
+    every column of R (−1: none), as the last call left them: a block of that one material
+    writes nothing, a block of another one material fills every column once. Returns the
+    block's one model (MODEL_ANY where they differ), its one exponent (−1 where they differ),
+    whether every exponent is whole, and ``filled`` for the next call."""
+    m = MB[0]
+    one = True
+    for k in range(nb):
+        if MB[k] != m:
+            one = False
+    if one:
+        block_model = m_model[m]
+        block_pw = m_whole[m]
+        block_whole = m_whole[m] >= 0
+        if filled != m:
+            for k in range(BLOCK):
+                _material_column(R, k, m, m_model, m_whole, m_num)
+            filled = m
+    else:
+        block_model = m_model[m]
+        block_pw = -1
+        block_whole = True
+        for k in range(nb):
+            mk = MB[k]
+            _material_column(R, k, mk, m_model, m_whole, m_num)
+            if m_model[mk] != block_model:
+                block_model = MODEL_ANY
+            if m_whole[mk] < 0:
+                block_whole = False
+        filled = -1
+    for c in range(R_T + 3, R_T + 12):
+        for k in range(nb):
+            R[c, k] = 0.0
+    return block_model, block_pw, block_whole, filled
+
+
+@njit(cache=True, nogil=True, inline="always")
+def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, illuminance, R):
+    """Light li's terms added to the block's sums (its visibility row R_W given);
+    ``illuminance``: the illuminance sums are wanted too (an AOV)."""
+    kind = lights[li, L_TYPE]
+    q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]
+    a0 = lights[li, L_DIR]; a1 = lights[li, L_DIR + 1]; a2 = lights[li, L_DIR + 2]
+    c0 = lights[li, L_RGB]; c1 = lights[li, L_RGB + 1]; c2 = lights[li, L_RGB + 2]
+    falloff = lights[li, L_FALLOFF]
+    kc = lights[li, L_KC]; kl = lights[li, L_KL]; kq = lights[li, L_KQ]
+    rng = lights[li, L_RANGE]
+    cos_outer = lights[li, L_COS_OUTER]; cos_inner = lights[li, L_COS_INNER]
+    hard = lights[li, L_HARD_EDGE]; ex = lights[li, L_EXPONENT]
+    # The light's arrival at every sample, in a loop of its own for each kind of light: the kind
+    # (and a spot's exponent 0) known to the compiler leave no branch or pow in the loop.
+    rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
+    if kind == LIGHT_DIRECTIONAL:
+        _arrivals(LIGHT_DIRECTIONAL, rec, ex, nb, R)
+    elif kind == LIGHT_SPOT and ex == 0.0:
+        _arrivals(LIGHT_SPOT, rec, 0.0, nb, R)
+    elif kind == LIGHT_SPOT:
+        _arrivals(LIGHT_SPOT, rec, ex, nb, R)
+    else:
+        _arrivals(LIGHT_POINT, rec, ex, nb, R)
+    # n·l, the lobe and the sums, in one loop, the block's model known to the compiler where it
+    # has one (one base computed, not both); pow only in blocks with an exponent that is not
+    # whole. The common block, one exponent below 2^SHORT_BITS and no illuminance, has a loop of
+    # its own that skips the squarings no such exponent needs.
+    short = block_pw >= 0 and block_pw < (1 << SHORT_BITS) and not illuminance
+    if not block_whole:
+        _add_light(MODEL_ANY, True, WHOLE_BITS, True, -1, nb, normalized, R)
+    elif block_model == MODEL_BLINN_PHONG and short:
+        _add_light(MODEL_BLINN_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
+    elif block_model == MODEL_PHONG and short:
+        _add_light(MODEL_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
+    elif block_model == MODEL_BLINN_PHONG:
+        _add_light(MODEL_BLINN_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
+    elif block_model == MODEL_PHONG:
+        _add_light(MODEL_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
+    else:
+        _add_light(MODEL_ANY, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
 
 
 # The numpy error model: a division by zero gives inf or nan (as IEEE arithmetic does) instead of
@@ -189,26 +298,8 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     acc = np.zeros((W, 21))
     hits = np.zeros(W, dtype=np.int64)
     dsum = np.zeros(W)
-    # Each material's numbers, once (the same products as per sample).
-    K = materials.shape[0]
-    m_model = np.empty(K, dtype=np.int64)
-    m_whole = np.empty(K, dtype=np.int64)
-    m_num = np.empty((K, 11))  # p, specular factor, ka·ca ×3, kd ×3, ks ×3
-    for m in range(K):
-        model = int(materials[m, M_MODEL])
-        p = materials[m, M_P]
-        m_model[m] = model
-        whole = -1
-        if p >= 0.0 and p <= MAX_WHOLE_EXPONENT and int(p) == p:
-            whole = int(p)
-        m_whole[m] = whole
-        m_num[m, 0] = p
-        m_num[m, 1] = specular_normalization(model, p) if normalized else INV_PI
-        has_spec = model != MODEL_LAMBERT
-        for d in range(3):
-            m_num[m, 2 + d] = materials[m, M_KA + d] * ca[d]  # no textures here
-            m_num[m, 5 + d] = materials[m, M_KD + d] * 1.0
-            m_num[m, 8 + d] = materials[m, M_KS + d] if has_spec else 0.0
+    m_model, m_whole, m_num = material_table(materials, ca, normalized)
+    MB = np.empty(BLOCK, dtype=np.int64)  # the block's materials
     # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
     bg0 = np.float32(background[0]); bg1 = np.float32(background[1]); bg2 = np.float32(background[2])
     filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
@@ -284,38 +375,9 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                                                            R[R_V, k], R[R_V + 1, k], R[R_V + 2, k], eye, fwd, ortho)
                 R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
                 R[R_V, k] = v0; R[R_V + 1, k] = v1; R[R_V + 2, k] = v2
-            # The block's one material where it has one: its numbers fill R's material rows
-            # once, for this block and the next ones of the same material.
-            m = tri_material[TRI[k0]]
-            one = True
             for k in range(nb):
-                if tri_material[TRI[k0 + k]] != m:
-                    one = False
-            if one:
-                block_model = m_model[m]
-                block_pw = m_whole[m]
-                block_whole = m_whole[m] >= 0
-                if filled != m:
-                    for k in range(BLOCK):
-                        _material_column(R, k, m, m_model, m_whole, m_num)
-                    filled = m
-            else:
-                # The block's models (MODEL_ANY where they differ) and whether every exponent
-                # is whole; each sample's numbers.
-                block_model = m_model[m]
-                block_pw = -1
-                block_whole = True
-                for k in range(nb):
-                    mk = tri_material[TRI[k0 + k]]
-                    _material_column(R, k, mk, m_model, m_whole, m_num)
-                    if m_model[mk] != block_model:
-                        block_model = MODEL_ANY
-                    if m_whole[mk] < 0:
-                        block_whole = False
-                filled = -1
-            for c in range(R_T + 3, R_T + 12):
-                for k in range(nb):
-                    R[c, k] = 0.0
+                MB[k] = tri_material[TRI[k0 + k]]
+            block_model, block_pw, block_whole, filled = block_materials(MB, nb, m_model, m_whole, m_num, filled, R)
             if want_depth:
                 for k in range(nb):
                     e0 = R[R_X, k] - eye0
@@ -334,51 +396,13 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                     for d in range(3):
                         acc[i, 15 + d] += materials[m, M_KD + d]
             for li in range(L):
-                kind = lights[li, L_TYPE]
-                q0 = lights[li, L_POS]; q1 = lights[li, L_POS + 1]; q2 = lights[li, L_POS + 2]
-                a0 = lights[li, L_DIR]; a1 = lights[li, L_DIR + 1]; a2 = lights[li, L_DIR + 2]
-                c0 = lights[li, L_RGB]; c1 = lights[li, L_RGB + 1]; c2 = lights[li, L_RGB + 2]
-                falloff = lights[li, L_FALLOFF]
-                kc = lights[li, L_KC]; kl = lights[li, L_KL]; kq = lights[li, L_KQ]
-                rng = lights[li, L_RANGE]
-                cos_outer = lights[li, L_COS_OUTER]; cos_inner = lights[li, L_COS_INNER]
-                hard = lights[li, L_HARD_EDGE]; ex = lights[li, L_EXPONENT]
                 if has_vis:
                     for k in range(nb):
                         R[R_W, k] = vis[li, j, pix[k0 + k]]
                 else:
                     for k in range(nb):
                         R[R_W, k] = 1.0
-                # The light's arrival at every sample, in a loop of its own for each kind of
-                # light: the kind (and a spot's exponent 0) known to the compiler leave no branch
-                # or pow in the loop.
-                rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
-                if kind == LIGHT_DIRECTIONAL:
-                    _arrivals(LIGHT_DIRECTIONAL, rec, ex, nb, R)
-                elif kind == LIGHT_SPOT and ex == 0.0:
-                    _arrivals(LIGHT_SPOT, rec, 0.0, nb, R)
-                elif kind == LIGHT_SPOT:
-                    _arrivals(LIGHT_SPOT, rec, ex, nb, R)
-                else:
-                    _arrivals(LIGHT_POINT, rec, ex, nb, R)
-                # n·l, the lobe and the sums, in one loop, the block's model known to the
-                # compiler where it has one (one base computed, not both); pow only in blocks
-                # with an exponent that is not whole.
-                # The common block, one exponent below 2^SHORT_BITS and no AOVs, has a loop of
-                # its own that skips the squarings no such exponent needs.
-                short = block_pw >= 0 and block_pw < (1 << SHORT_BITS) and not want_aovs
-                if not block_whole:
-                    _add_light(MODEL_ANY, True, WHOLE_BITS, True, -1, nb, normalized, R)
-                elif block_model == MODEL_BLINN_PHONG and short:
-                    _add_light(MODEL_BLINN_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
-                elif block_model == MODEL_PHONG and short:
-                    _add_light(MODEL_PHONG, False, SHORT_BITS, False, block_pw, nb, normalized, R)
-                elif block_model == MODEL_BLINN_PHONG:
-                    _add_light(MODEL_BLINN_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
-                elif block_model == MODEL_PHONG:
-                    _add_light(MODEL_PHONG, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
-                else:
-                    _add_light(MODEL_ANY, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
+                light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, want_aovs, R)
             # The box filter: the block's samples back to their pixels.
             if want_aovs:
                 for k in range(nb):
