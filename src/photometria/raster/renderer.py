@@ -9,7 +9,7 @@ from ..shading.models import RASTER_ROWS_CODES
 from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
 from .bundles import FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ShadingPoints, ShadowMask
 from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key
-from .outputs import fill_rows, fresh_output
+from .outputs import Outputs
 from .parallel import run_chunks
 from .rasterize import rasterize
 from .phong import shade_phong_rows
@@ -69,10 +69,11 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         tick("shading points")
         tick("shadows")
 
-    rgb = fresh_output((H, W, 3))
+    outputs = Outputs(state)
+    rgb = outputs.array((H, W, 3))
     want = np.array([name in aovs for name in RASTER_AOVS], dtype=np.bool_)
-    chans = tuple(fresh_output((H, W, 3) if w else (1, 1, 3)) for w in want[:-1])
-    depth = fresh_output((H, W) if want[-1] else (1, 1))
+    chans = tuple(outputs.array((H, W, 3) if w else (1, 1, 3)) for w in want[:-1])
+    depth = outputs.array((H, W) if want[-1] else (1, 1))
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
     L = cs.lights.shape[0]
@@ -107,8 +108,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
-        for a in (rgb, depth) + chans:
-            fill_rows(a, j0, j1)
+        outputs.fill_rows(j0, j1)
         if inline_shadows and handle:
             trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
         if not needs_points:
@@ -119,6 +119,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
             shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
     run_chunks(chunk, n_chunks, threads)
+    outputs.done()
     if commit is not None:
         commit()
     tick("shade")
