@@ -308,3 +308,44 @@ def test_edge_pixels_average_coverage_with_the_background():
     one = render(scene, samples=1)
     ref1 = R.centre(R.render_reference(scene, [mesh]))
     np.testing.assert_allclose(one.rgb, np.where(ref1["hit"][..., None], L, np.asarray(bg)), rtol=1e-6)
+
+
+@pytest.mark.parametrize("reflection", ["classic", "normalized"])
+def test_shading_points_lit_in_blocks_equal_one_by_one(reflection):
+    # The batched shading points of flat and Gouraud frames are lit in blocks on SIMD lanes
+    # (raster/phong.py) where no texture is in the scene: the sums shade_sample gives, to float64
+    # rounding (the products are grouped otherwise: a few ulp, far below the float32 image's),
+    # under every punctual light of the demo, in shadow or not, for each model the blocks draw, a
+    # whole exponent and another.
+    from photometria.compile import compile_scene
+    from photometria.demo import demo_scene
+    from photometria.raster.phong import shade_point_blocks
+    from photometria.shading.bundles import ShadingSites
+    from photometria.shading.local import shade_points_chunk
+    from photometria.shading.records import M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG
+
+    scene = demo_scene().with_values({"render.reflection": reflection})
+    cs = compile_scene(scene, scene.render)
+    rng = np.random.default_rng(7)
+    n = 1000
+    X = rng.uniform(-2.0, 2.0, (n, 3))
+    NS = rng.normal(size=(n, 3))
+    NS /= np.linalg.norm(NS, axis=1)[:, None]
+    V = rng.normal(size=(n, 3))
+    V /= np.linalg.norm(V, axis=1)[:, None]
+    materials = np.repeat(cs.materials[:1], 4, axis=0)
+    materials[:, M_MODEL] = [MODEL_LAMBERT, MODEL_PHONG, MODEL_BLINN_PHONG, MODEL_BLINN_PHONG]
+    materials[:, M_P] = [1.0, 32.0, 7.5, 200.0]
+    pmat = rng.integers(0, 4, n).astype(np.int32)
+    pmat[:300] = 2  # blocks of one model, and mixed ones
+    vis = (rng.uniform(size=(n, cs.lights.shape[0])) > 0.3).astype(np.float64)
+    code = 0 if reflection == "classic" else 1
+    sites = ShadingSites(X, NS, V, pmat, np.ones((n, 3)))
+    one_by_one = np.empty((n, 12))
+    blocks = np.empty((n, 12))
+    shade_points_chunk(0, 1, sites, materials, cs.lights, vis, code, cs.ambient, one_by_one)
+    shade_point_blocks(0, 3, sites, materials, cs.lights, vis, code, cs.ambient, blocks)
+    shade_point_blocks(1, 3, sites, materials, cs.lights, vis, code, cs.ambient, blocks)
+    shade_point_blocks(2, 3, sites, materials, cs.lights, vis, code, cs.ambient, blocks)
+    assert (one_by_one[:, 3:6] > 0).sum() > n  # the lights do reach many points
+    np.testing.assert_allclose(blocks, one_by_one, rtol=2e-15, atol=0)
