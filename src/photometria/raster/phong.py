@@ -458,6 +458,7 @@ def shade_point_blocks(chunk, n_chunks, sites, materials, lights, vis, reflectio
     m_model, m_whole, m_num = material_table(materials, ca, normalized)
     R = np.empty((ROWS, BLOCK))
     MB = np.empty(BLOCK, dtype=np.int64)
+    filled = -1  # as in shade_phong_rows
     L = lights.shape[0]
     lo = chunk * X.shape[0] // n_chunks
     hi = (chunk + 1) * X.shape[0] // n_chunks
@@ -469,11 +470,11 @@ def shade_point_blocks(chunk, n_chunks, sites, materials, lights, vis, reflectio
             R[R_N, k] = NS[q, 0]; R[R_N + 1, k] = NS[q, 1]; R[R_N + 2, k] = NS[q, 2]
             R[R_V, k] = V[q, 0]; R[R_V + 1, k] = V[q, 1]; R[R_V + 2, k] = V[q, 2]
             MB[k] = pmat[q]
-        block_model, block_pw, block_whole = block_materials(MB, nb, m_model, m_whole, m_num, R)
+        block_model, block_pw, block_whole, filled = block_materials(MB, nb, m_model, m_whole, m_num, filled, R)
         for li in range(L):
             for k in range(nb):
                 R[R_W, k] = vis[k0 + k, li]
-            light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, R)
+            light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, True, R)
         for c in range(12):
             for k in range(nb):
                 terms[k0 + k, c] = R[R_T + c, k]
