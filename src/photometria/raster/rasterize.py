@@ -226,13 +226,81 @@ def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key, span, run):
+          sample_off, g_tri, g_b1, g_b2, g_key):
     """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
 
     Each sample is tested with the edge functions, whatever the order: a sample position's
     terms that do not change along a row are computed once per row (the same numbers), and a
-    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``).
-    ``span[j]`` grows to hold the pixels of row j it tests; ``run`` (3, RUN): scratch."""
+    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``)."""
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    if area == 0.0:
+        return
+    inv_area = 1.0 / area
+    S = sample_off.shape[0]
+    wide = i_hi - i_lo + 1 >= SPAN_WIDTH
+    for s in range(S):
+        ox = sample_off[s, 0]
+        oy = sample_off[s, 1]
+        for j in range(j_lo, j_hi + 1):
+            py = j + oy
+            c0 = y0 - py
+            c1 = y1 - py
+            c2 = y2 - py
+            ia = i_lo
+            ib = i_hi
+            if wide:
+                # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
+                # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far
+                # below 1e-15 of the products' sizes (a few float64 ulps).
+                err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
+                lo = i_lo + ox
+                hi = i_hi + ox
+                lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
+                lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
+                lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
+                if not (lo <= hi):
+                    continue
+                ia = max(i_lo, int(math.floor(lo - ox)))
+                ib = min(i_hi, int(math.ceil(hi - ox)))
+            for i in range(ia, ib + 1):
+                px = i + ox
+                # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
+                l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
+                l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
+                l2 = 1.0 - l0 - l1
+                if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
+                    continue
+                if ortho:
+                    key = -(l0 * z0 + l1 * z1 + l2 * z2)
+                else:
+                    key = l0 * w0 + l1 * w1 + l2 * w2
+                if key <= g_key[j, i, s]:
+                    continue
+                g_key[j, i, s] = key
+                g_tri[j, i, s] = t
+                if ortho:
+                    b0 = l0; b1 = l1; b2 = l2
+                else:
+                    b0 = l0 * w0 / key
+                    b1 = l1 * w1 / key
+                    b2 = l2 * w2 / key
+                if piece >= 0:
+                    # Back to the original triangle's barycentrics.
+                    c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
+                    c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
+                    b1 = c1p
+                    b2 = c2p
+                g_b1[j, i, s] = b1
+                g_b2[j, i, s] = b2
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
+          sample_off, g_tri, g_b1, g_b2, g_key, span, run):
+    """``_draw`` for a triangle at least SPAN_WIDTH pixels wide (not a clipped piece: ``piece`` −1):
+    the same tests and numbers, a run of a row's pixels at a time on SIMD lanes; ``span[j]``
+    grows to hold the pixels of row j it tests; ``run`` (3, RUN): scratch. (A function of its own,
+    so that ``_draw``, called for each of a million small triangles, stays as lean as it was.)"""
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     if area == 0.0:
         return
@@ -325,6 +393,16 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                 g_b2[j, i, s] = b2
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _span_box(span, i_lo, i_hi, j_lo, j_hi):
+    """Rows j_lo … j_hi's spans grow to hold pixels i_lo … i_hi (a box ``_draw`` tests)."""
+    for j in range(j_lo, j_hi + 1):
+        if i_lo < span[j, 0]:
+            span[j, 0] = i_lo
+        if i_hi > span[j, 1]:
+            span[j, 1] = i_hi
+
+
 @njit(cache=True, nogil=True)
 def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
     """Clear, then z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring):
@@ -370,9 +448,15 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
                 w0 = 1.0; w1 = 1.0; w2 = 1.0
             else:
                 w0 = 1.0 / zc[a]; w1 = 1.0 / zc[b]; w2 = 1.0 / zc[c]
-            _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
-                  i0, box[t, 1], max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key, span, run)
+            ja = max(j0, band * BAND)
+            jb = min(j1, band * BAND + BAND - 1)
+            if box[t, 1] - i0 + 1 >= SPAN_WIDTH:
+                _draw_wide(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
+                           i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, span, run)
+            else:
+                _span_box(span, i0, box[t, 1], ja, jb)
+                _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
+                      i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key)
     for q in range(piece_tri.shape[0]):
         i0 = piece_box[q, 0]
         if i0 < 0:
@@ -382,11 +466,13 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
         for band in range(j0 // BAND, j1 // BAND + 1):
             if not mine[band]:
                 continue
+            ja = max(j0, band * BAND)
+            jb = min(j1, band * BAND + BAND - 1)
+            _span_box(span, i0, piece_box[q, 1], ja, jb)
             _draw(piece_tri[q], q, piece_x[q, 0], piece_y[q, 0], piece_x[q, 1], piece_y[q, 1],
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
-                  piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1],
-                  max(j0, band * BAND), min(j1, band * BAND + BAND - 1), ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key, span, run)
+                  piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1], ja, jb, ortho, piece_b,
+                  sample_off, g_tri, g_b1, g_b2, g_key)
 
 
 def _scratch(state, name, shape, dtype):
