@@ -381,6 +381,33 @@ def test_pick_is_the_sessions_pick(engine):
     rec.wait(lambda: any("outside" in m["message"] for m in rec.texts("error")))
 
 
+def test_every_input_is_answered_by_a_frame_of_its_sequence_number(engine):
+    """The page reads "the canvas shows input N" from the frames: an input that changes no pixel
+    (a click that explains one, a refused value, a compare refused) gets a frame of its number
+    too (the images already rendered, sent again), and in a compare every frame of input goes
+    with both sides, also when only one of them changed."""
+    e, rec = engine
+    first = rec.frames()[0][1]
+
+    def answered(msg, seq, sides=("a",)):
+        e.submit(dict(msg, seq=seq))
+        rec.wait(lambda: {h["side"] for h, _ in rec.frames() if h["seq"] == seq} >= set(sides))
+        time.sleep(0.2)
+        return [(h["side"], p) for h, p in rec.frames() if h["seq"] == seq]
+
+    assert answered({"type": "pick", "x": 32, "y": 30}, 1) == [("a", first)]
+    rec.wait(lambda: rec.texts("pick"))
+    assert answered({"type": "set", "values": {"lights.0.intensity": -5}}, 2) == [("a", first)]
+    assert answered({"type": "compare", "path": "render.nonsense", "a": 1, "b": 2}, 3) == [("a", first)]
+    assert len(rec.texts("error")) == 2
+    both = dict(answered({"type": "compare", "path": "render.reflection", "a": "classic", "b": "normalized"}, 4,
+                         "ab"))
+    assert len(both) == 2 and both["a"] == first and both["b"] != first
+    # The compared path changes the left side only: the right one goes again as it was.
+    again = answered({"type": "set", "values": {"render.reflection": "normalized"}}, 5, "ab")
+    assert again == [("a", both["b"]), ("b", both["b"])]
+
+
 def test_compare_renders_both_sides_and_the_difference(engine):
     e, rec = engine
     # Classic and normalized Lambert are the same image (docs/models/normalized.md): on the

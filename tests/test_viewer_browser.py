@@ -115,7 +115,9 @@ def current_seq(page) -> int:
 
 
 def wait_seq(page, seq, compare=False):
-    """Wait until the canvas shows a frame of input ``seq`` or later (both sides in a split)."""
+    """Wait until the canvas shows input ``seq`` or later (both sides in a split). Every input
+    the page sends is answered by a frame of its number or a later one (docs/viewer.md), so this
+    ends for any ``seq`` the page has sent, also one that changed no pixel."""
     cond = f"Number(document.getElementById('view').dataset.seq) >= {seq}"
     if compare:
         cond += " && document.getElementById('view').dataset.compare === '1'"
@@ -249,6 +251,23 @@ def test_bad_values_get_a_message_and_the_server_goes_on(fresh):
     seq = type_value(fresh, "lights.0.intensity", "3")
     wait_seq(fresh, seq)
     assert (canvas_pixels(fresh) == pm.Renderer(scene()).set("lights.0.intensity", 3.0).render().to_uint8()).all()
+
+
+def test_an_input_that_changes_no_pixel_is_answered_by_a_frame_too(fresh):
+    """The canvas's data-seq (the newest input it shows) reaches every input: a click that only
+    explains a pixel, the explained pixel's refresh after a change, a refused value. (Before,
+    such an input took a number that no frame ever carried, and a wait for it hung: the compare
+    test hung so when the explained pixel of an earlier test was refreshed in the middle of it.)"""
+    x, y = floor_pixel()
+    click_pixel(fresh, x, y)
+    fresh.wait_for_function(f"document.getElementById('explain').dataset.x === '{x}'", timeout=TIMEOUT)
+    wait_seq(fresh, current_seq(fresh))
+    seq = send(fresh, {"type": "pick", "x": x, "y": y, "side": "a"})
+    wait_seq(fresh, seq)
+    seq = type_value(fresh, "lights.0.intensity", "-5")
+    wait_seq(fresh, seq)
+    assert "out of range" in fresh.text_content("#message")
+    assert (canvas_pixels(fresh) == pm.Renderer(scene()).render().to_uint8()).all()
 
 
 def test_compare_splits_the_image_and_shows_the_difference(fresh):

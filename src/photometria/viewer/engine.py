@@ -303,6 +303,7 @@ class Engine:
                                 "a path the controls show (docs/parameters.md)", key=path)
 
     def _handle(self, job: _Inbox):
+        frames_before = self._frame_id
         if job.seq is not None:
             self._applied_seq = max(self._applied_seq, job.seq)
         if job.format is not None:
@@ -370,6 +371,12 @@ class Engine:
             for side, frame in self._last_frames.items():
                 self.publish(frame)
         self._render()
+        if self._frame_id == frames_before and job.seq is not None and self._images:
+            # Every input is answered by a frame of its sequence number, also one that changed no
+            # pixel (a click to explain a pixel, a refused value): the images already rendered go
+            # again. So the page's "the canvas shows input N" reaches every N it sent.
+            self._redisplay = True
+            self._render()
         if job.pick is not None:
             self._pick(*job.pick)
 
@@ -447,7 +454,10 @@ class Engine:
                 if lux is not None:
                     tops.append(fr.falsecolor(lux, scale=self.view["scale"])[1]["hi"])
             top = max(tops) if tops else None
-        sides = list(self.sides) if mode == "falsecolor" else rendered
+        # Every side shown goes with each frame of input, the one not rendered again too (encoded
+        # again from its image, a few ms): a frame's sequence number then says that the whole
+        # canvas shows that input, not one side of it (the page takes the oldest of the sides).
+        sides = [s for s in SIDES if s in self.sides and s in self._images]
         for side in sides:
             image, lux = self._images[side]
             t0 = time.perf_counter()

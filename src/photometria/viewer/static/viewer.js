@@ -113,9 +113,10 @@
       shown.push(b.header);
     }
     // The delay of this frame: from the newest input it shows to now, the animation frame that
-    // puts it on screen.
+    // puts it on screen. Every input is answered by a frame of each side shown (docs/viewer.md),
+    // so the canvas shows input N once every side it draws does: the oldest side counts.
     const now = performance.now();
-    const seq = Math.max(...shown.map((s) => s.seq));
+    const seq = Math.min(...shown.map((s) => s.seq));
     if (seq > stats.lastSeq) {
       for (const [s, t] of state.inputTimes) {
         if (s <= seq) { if (s === seq) stats.latencies.push(now - t); state.inputTimes.delete(s); }
