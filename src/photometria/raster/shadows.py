@@ -15,7 +15,9 @@ import numpy as np
 from numba import njit
 
 from ..shading.lights import light_arrival_at
-from ..shading.records import L_RGB, SHADING_PHONG
+from ..shading.lights.dispatch import arrival
+from ..shading.records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL,
+                               L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, SHADING_PHONG)
 from ..trace.embree import PACKET, PACKET_WORDS, occluded_packet, packet_buffers, set_packet_ray
 from .parallel import run_chunks
 from .shade import phong_point
@@ -94,7 +96,7 @@ def trace_phong_shadows(j0, j1, gb, mesh, lights, trace, view, eps, sample_point
                 vis[li, j, :] = 1
     if not any_trace or scene == 0:
         return
-    buf, ib, first = packet_buffers(L)
+    buf, ib, first, args = packet_buffers(L)
     count = np.zeros(L, dtype=np.int64)
     lane_j = np.empty((L, PACKET), dtype=np.int64)
     lane_p = np.empty((L, PACKET), dtype=np.int64)
@@ -116,7 +118,15 @@ def trace_phong_shadows(j0, j1, gb, mesh, lights, trace, view, eps, sample_point
                         for li in range(L):
                             if not trace[li]:
                                 continue
-                            lx, ly, lz, dist, e0, e1, e2 = light_arrival_at(lights, li, x0, x1, x2)
+                            # light_arrival_at's formula, inlined here: a call per (sample, light)
+                            # cost more than the formula (the same operations, the same values).
+                            lx, ly, lz, dist, e0, e1, e2 = arrival(
+                                lights[li, L_TYPE], lights[li, L_POS], lights[li, L_POS + 1], lights[li, L_POS + 2],
+                                lights[li, L_DIR], lights[li, L_DIR + 1], lights[li, L_DIR + 2],
+                                lights[li, L_RGB], lights[li, L_RGB + 1], lights[li, L_RGB + 2],
+                                lights[li, L_FALLOFF], lights[li, L_KC], lights[li, L_KL], lights[li, L_KQ],
+                                lights[li, L_RANGE], lights[li, L_COS_OUTER], lights[li, L_COS_INNER],
+                                lights[li, L_HARD_EDGE], lights[li, L_EXPONENT], x0, x1, x2)
                             if not (max(e0, max(e1, e2)) > 0.0 and n0 * lx + n1 * ly + n2 * lz > 0.0):
                                 continue
                             side = 1.0 if o0 * lx + o1 * ly + o2 * lz >= 0.0 else -1.0
@@ -129,16 +139,16 @@ def trace_phong_shadows(j0, j1, gb, mesh, lights, trace, view, eps, sample_point
                             lane_p[li, lane] = i * S + s
                             count[li] = lane + 1
                             if lane + 1 == PACKET:
-                                _flush(scene, buf, ib, w, PACKET, lane_j[li], lane_p[li], vis[li])
+                                _flush(scene, buf, ib, w, PACKET, args, lane_j[li], lane_p[li], vis[li])
                                 count[li] = 0
     for li in range(L):
         if count[li]:
-            _flush(scene, buf, ib, first + li * PACKET_WORDS, count[li], lane_j[li], lane_p[li], vis[li])
+            _flush(scene, buf, ib, first + li * PACKET_WORDS, count[li], args, lane_j[li], lane_p[li], vis[li])
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _flush(scene, buf, ib, w, n, lane_j, lane_p, vis):
-    occluded_packet(scene, buf, ib, w, n)
+def _flush(scene, buf, ib, w, n, args, lane_j, lane_p, vis):
+    occluded_packet(scene, buf, ib, w, n, args)
     for lane in range(n):
         if buf[w + 8 * PACKET + lane] < 0.0:
             vis[lane_j[lane], lane_p[lane]] = 0

@@ -20,6 +20,13 @@ Shadow rays of neighbouring pixels toward one light also go as packets of 16
 twelve fields, each an array of 16 (structure of arrays, 64-byte aligned), and a 64-byte
 aligned mask of 16 ints (−1: the lane holds a ray, 0: it is empty). Embree traverses the BVH
 once for the packet's rays together; each lane's answer is the one ``rtcOccluded1`` gives.
+Packets are traced with ``RTC_RAY_QUERY_FLAG_COHERENT`` (rtcore_common.h: 1 << 16) in the
+arguments, ``RTCOccludedArguments {flags, feature_mask, context, filter, occluded}`` (the last
+three NULL: the default context, no callbacks), which tells Embree that a packet's rays run
+nearly parallel from nearby points, as shadow rays of a 4×4 tile toward one light do: its
+coherent packet traversal then visits the BVH once for the packet without splitting it into
+single rays (the answers are the same; on the demo frame the Embree calls take about a fifth
+less time, bench/README.md).
 """
 
 from __future__ import annotations
@@ -148,6 +155,9 @@ rtc_occluded16 = types.ExternalFunction("rtcOccluded16",
 
 PACKET = 16                       # rays per packet
 PACKET_WORDS = 12 * PACKET + PACKET  # a RTCRay16 (12 fields × 16 lanes) and its valid mask, 832 bytes
+ARGS_WORDS = 16                   # an RTCOccludedArguments (32 bytes on 64-bit ABIs) and room to spare
+RAY_QUERY_FLAG_COHERENT = 1 << 16
+FEATURE_FLAG_ALL = -1             # RTC_FEATURE_FLAG_ALL, 0xffffffff as an int32
 
 
 @njit(cache=True, inline="always")
@@ -210,12 +220,24 @@ def occluded_batch(scene, org, dirs, tfar, a, b, out):
 
 @njit(cache=True, inline="always")
 def packet_buffers(n):
-    """Scratch for ``n`` ray packets: (float32 words, int32 view, first word of packet 0). Packet
-    k's RTCRay16 starts at word first + k·PACKET_WORDS (64-byte aligned: PACKET_WORDS·4 is a
-    multiple of 64), its valid mask 12·PACKET words later."""
-    buf = np.zeros(n * PACKET_WORDS + PACKET, dtype=np.float32)
+    """Scratch for ``n`` ray packets: (float32 words, int32 view, first word of packet 0, word of
+    the arguments). Packet k's RTCRay16 starts at word first + k·PACKET_WORDS (64-byte aligned:
+    PACKET_WORDS·4 is a multiple of 64), its valid mask 12·PACKET words later; the
+    RTCOccludedArguments (coherent packets) follow the last packet. The fields every
+    shadow ray has alike (tnear = time = 0, mask: every geometry, id, flags) are set here once;
+    Embree writes only tfar back."""
+    buf = np.zeros(n * PACKET_WORDS + ARGS_WORDS + PACKET, dtype=np.float32)
     addr = buf.ctypes.data
-    return buf, buf.view(np.int32), ((64 - addr % 64) % 64) // 4
+    first = ((64 - addr % 64) % 64) // 4
+    ib = buf.view(np.int32)
+    for k in range(n):
+        w = first + k * PACKET_WORDS
+        for lane in range(PACKET):
+            ib[w + 9 * PACKET + lane] = -1     # mask
+    args = first + n * PACKET_WORDS
+    ib[args] = RAY_QUERY_FLAG_COHERENT
+    ib[args + 1] = FEATURE_FLAG_ALL
+    return buf, ib, first, args
 
 
 @njit(cache=True, inline="always")
@@ -224,22 +246,18 @@ def set_packet_ray(buf, ib, w, lane, o0, o1, o2, d0, d1, d2, tfar):
     buf[w + lane] = o0
     buf[w + PACKET + lane] = o1
     buf[w + 2 * PACKET + lane] = o2
-    buf[w + 3 * PACKET + lane] = 0.0           # tnear
     buf[w + 4 * PACKET + lane] = d0
     buf[w + 5 * PACKET + lane] = d1
     buf[w + 6 * PACKET + lane] = d2
-    buf[w + 7 * PACKET + lane] = 0.0           # time
     buf[w + 8 * PACKET + lane] = tfar
-    ib[w + 9 * PACKET + lane] = -1             # mask: every geometry
-    ib[w + 10 * PACKET + lane] = 0             # id
-    ib[w + 11 * PACKET + lane] = 0             # flags
 
 
 @njit(cache=True, inline="always")
-def occluded_packet(scene, buf, ib, w, count):
-    """Trace lanes 0 … count−1 of the packet at word w; afterwards lane k is blocked where
-    ``buf[w + 8·PACKET + k] < 0`` (Embree sets tfar = −inf on any hit)."""
+def occluded_packet(scene, buf, ib, w, count, args):
+    """Trace lanes 0 … count−1 of the packet at word w (``args``: the arguments' word, from
+    ``packet_buffers``); afterwards lane k is blocked where ``buf[w + 8·PACKET + k] < 0``
+    (Embree sets tfar = −inf on any hit)."""
     for lane in range(PACKET):
         ib[w + 12 * PACKET + lane] = -1 if lane < count else 0
-    base = buf.ctypes.data + 4 * w
-    rtc_occluded16(base + 4 * 12 * PACKET, scene, base, 0)
+    base = buf.ctypes.data
+    rtc_occluded16(base + 4 * (w + 12 * PACKET), scene, base + 4 * w, base + 4 * args)
