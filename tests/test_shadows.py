@@ -241,3 +241,87 @@ def test_no_light_leaks_into_a_closed_box(light_name):
     np.testing.assert_array_equal(image.rgb, image.aovs["ambient"])
     off = render(scene, shadows=False)
     assert (off.aovs["illuminance"].max(axis=-1) > 0).mean() > 0.2
+
+
+# ----------------------------------------------------------------------------------------------
+# Rays not traced because they are provably clear (raster/shadows.py tile_clear)
+
+def test_the_pieces_and_their_kinds():
+    """Connected pieces, each flat, convex (as its faces are wound) or neither, with its box."""
+    from photometria.geometry.build import build_object
+    from photometria.trace.occluders import PIECE_CONVEX_IN, PIECE_CONVEX_OUT, PIECE_FLAT, PIECE_OTHER, occluders
+    scene = pm.Scene(objects=[pm.Object(shape="plane", params={"size": 4, "segments": 3}),
+                              pm.Object(shape="sphere", params={"radius": 0.5, "segments": 24}, translate=(3, 1, 0)),
+                              pm.Object(shape="torus", translate=(-3, 1, 0))])
+    meshes = [build_object(o, scene)[0] for o in scene.objects]
+    P = np.concatenate([m.positions for m in meshes]).astype(np.float32)
+    offsets = np.cumsum([0] + [m.positions.shape[0] for m in meshes])
+    F = np.concatenate([m.faces + o for m, o in zip(meshes, offsets)])
+    occ = occluders(P, F)
+    kinds = [int(occ.kind[occ.piece[o]]) for o in np.cumsum([0] + [m.faces.shape[0] for m in meshes])[:-1]]
+    assert kinds == [PIECE_FLAT, PIECE_CONVEX_OUT, PIECE_OTHER]
+    assert len(occ.kind) == 3
+    sphere = occ.piece[meshes[0].faces.shape[0]]
+    np.testing.assert_allclose(occ.box[:, sphere], [2.5, 0.5, -0.5, 3.5, 1.5, 0.5], atol=1e-6)
+    # Wound the other way, the sphere is convex inward; a dent makes it neither.
+    inward = occluders(P, F[:, ::-1])
+    assert inward.kind[sphere] == PIECE_CONVEX_IN and inward.kind[occ.piece[0]] == PIECE_FLAT
+    dented = P.copy()
+    s0, s1 = offsets[1], offsets[2]
+    centre = np.array([3, 1, 0], dtype=np.float32)
+    k = s0 + (s1 - s0) // 2
+    dented[k] = centre + 0.8 * (dented[k] - centre)
+    assert occluders(dented, F).kind[sphere] == PIECE_OTHER
+
+
+def _traced_both_ways(scene, views=3):
+    """vis of every frame of an orbit, with the tile proof and with a proof that clears nothing
+    (one piece of kind "neither" whose box holds the whole scene)."""
+    import photometria.raster.shadows as sh
+    from photometria.trace.occluders import Occluders
+    from photometria.viewer.orbit import orbit
+    real = sh.trace_phong_shadows
+    pairs = []
+
+    def both(*a):
+        *head, occ, vis = a
+        real(*a)
+        big = np.array([[-1e30], [-1e30], [-1e30], [1e30], [1e30], [1e30]])
+        never = Occluders(np.zeros_like(occ.piece), occ.normal, np.zeros(1, dtype=np.int64), big, occ.tol, occ.reach)
+        other = np.full_like(vis, 7)
+        real(*head, never, other)
+        j0, j1 = a[0], a[1]
+        pairs.append((vis[:, j0:j1].copy(), other[:, j0:j1].copy()))
+
+    r = pm.Renderer(scene)
+    sh.trace_phong_shadows = both
+    try:
+        for _ in range(views):
+            r.render()
+            r.set("camera.position", orbit(r.scene.camera, 70, 12))
+    finally:
+        sh.trace_phong_shadows = real
+    return pairs
+
+
+@pytest.mark.parametrize("light_name", list(SPHERE_LIGHTS))
+def test_rays_proved_clear_are_the_ones_embree_finds_clear(light_name):
+    """The tile proof only skips rays Embree answers "clear": every answer equals the one with
+    every ray traced, bit for bit, on a sphere on a plane and on the demo (flat, convex and other
+    pieces; point, spot and directional lights)."""
+    from photometria.demo import demo_scene
+    light = SPHERE_LIGHTS[light_name]
+    plane = pm.Object(shape="plane", params={"size": 6}, material=material())
+    sphere = pm.Object(shape="sphere", params={"radius": 0.5, "segments": 24}, translate=(0.0, 0.5, 0.0),
+                       material=material())
+    camera = pm.Camera(position=(0.0, 2.0, 4.0), look_at=(0.0, 0.3, 0.0), fov=45.0)
+    scenes = [pm.Scene(camera=camera, lights=[light], ambient=AMBIENT, objects=[plane, sphere],
+                       render=pm.RenderSettings(width=W, height=H))]
+    if light_name == "point":
+        scenes.append(demo_scene().with_values({"render.width": 160, "render.height": 120}))
+    for scene in scenes:
+        pairs = _traced_both_ways(scene)
+        assert pairs
+        for proved, traced in pairs:
+            np.testing.assert_array_equal(proved, traced)
+        assert any((traced == 0).any() for _, traced in pairs)  # there are shadows to get right

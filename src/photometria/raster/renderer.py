@@ -82,6 +82,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         ray_lights = visibility_lights(cs.lights)
         vis, trace, commit = phong_visibility(state, cs, view, phong_points, ray_scene, ray_lights, (L, H, W * S))
         handle = ray_scene.embree().handle if trace.any() else 0
+        occ = ray_scene.embree().occluders() if handle else None
     else:
         vis, trace, commit = np.ones((1, 1, 1), dtype=np.uint8), np.zeros(max(L, 1), dtype=np.bool_), None
     rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
@@ -101,7 +102,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     def chunk(c, _n):
         j0, j1 = c * rows, min(H, (c + 1) * rows)
         if inline_shadows and handle:
-            trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, vis)
+            trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, occ, vis)
         if not needs_points:
             shade_phong_rows(j0, j1, gb, mesh, lit, shadow, rview, out)
             return

@@ -102,6 +102,7 @@ class EmbreeScene:
     def __init__(self, positions, faces):
         self.handle = 0
         self._device = None
+        self._occluders = None
         n = int(faces.shape[0])
         if n == 0:
             return
@@ -130,6 +131,14 @@ class EmbreeScene:
             self._device = None
             raise RuntimeError(f"Embree: building the scene failed (error {err})")
         self.handle = int(scene)
+
+    def occluders(self):
+        """The triangles as pieces with their bounds (``trace/occluders.py``), of the float32
+        vertices Embree intersects; worked out on first use, once per scene."""
+        if self._occluders is None:
+            from .occluders import occluders
+            self._occluders = occluders(self._vertices[:-1], self._faces)
+        return self._occluders
 
     def __del__(self):
         lib = getattr(self, "_lib", None)
