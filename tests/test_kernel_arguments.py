@@ -24,7 +24,7 @@ MAX_LOOSE_ARRAYS = 10
 # Kernels these renders must compile (else the test would check nothing of them).
 EXPECTED = {"shade_phong_rows", "shade_resolve", "trace_phong_shadows", "raster_bands", "fill_points",
             "mark_samples", "mark_corners", "point_textures", "resolve_point_rows", "shade_points_chunk", "unshadowed_area_terms", "area_shadow_rays",
-            "add_area_terms", "trace_paths", "shade_point_blocks"}
+            "add_area_terms", "trace_paths"}
 
 
 def _exercise_every_kernel():

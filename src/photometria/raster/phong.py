@@ -446,35 +446,3 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                     depth[j, i] = dsum[i] / hits[i]
                 dsum[i] = 0.0
 
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def shade_point_blocks(chunk, n_chunks, sites, materials, lights, vis, reflection, ca, terms):
-    """``local.shade_points_chunk`` for the points of this chunk, block by block as
-    ``shade_phong_rows`` lights its samples (the same passes; the sums agree to float64 rounding), where
-    every material's model is one the rows can draw and no material has a texture: ``sites`` a
-    ShadingSites (shading/bundles.py), ``vis`` (P, n_lights), ``terms`` (P, 12) the output."""
-    X, NS, V, pmat = sites.X, sites.N, sites.V, sites.material
-    normalized = reflection != REFLECTION_CLASSIC
-    m_model, m_whole, m_num = material_table(materials, ca, normalized)
-    R = np.empty((ROWS, BLOCK))
-    MB = np.empty(BLOCK, dtype=np.int64)
-    filled = -1  # as in shade_phong_rows
-    L = lights.shape[0]
-    lo = chunk * X.shape[0] // n_chunks
-    hi = (chunk + 1) * X.shape[0] // n_chunks
-    for k0 in range(lo, hi, BLOCK):
-        nb = min(BLOCK, hi - k0)
-        for k in range(nb):
-            q = k0 + k
-            R[R_X, k] = X[q, 0]; R[R_X + 1, k] = X[q, 1]; R[R_X + 2, k] = X[q, 2]
-            R[R_N, k] = NS[q, 0]; R[R_N + 1, k] = NS[q, 1]; R[R_N + 2, k] = NS[q, 2]
-            R[R_V, k] = V[q, 0]; R[R_V + 1, k] = V[q, 1]; R[R_V + 2, k] = V[q, 2]
-            MB[k] = pmat[q]
-        block_model, block_pw, block_whole, filled = block_materials(MB, nb, m_model, m_whole, m_num, filled, R)
-        for li in range(L):
-            for k in range(nb):
-                R[R_W, k] = vis[k0 + k, li]
-            light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, True, R)
-        for c in range(12):
-            for k in range(nb):
-                terms[k0 + k, c] = R[R_T + c, k]

@@ -10,13 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..shading.local import shade_points_chunk
-from ..shading.models import RASTER_ROWS_CODES
-from ..shading.records import M_KD, M_MODEL, REFLECTION_NORMALIZED, SHADING_GOURAUD
+from ..shading.records import M_KD, REFLECTION_NORMALIZED, SHADING_GOURAUD
 from ..shading.bundles import ShadingSites, Surfaces
 from .area import shade_area_lights
 from .bundles import GBufferArrays, PlacedPoints, PointPlaces, RasterMesh, RasterView
 from .parallel import run_chunks
-from .phong import shade_point_blocks
 from .shade import assign_points, fill_points, point_textures
 from .shadows import light_visibility, visibility_lights
 
@@ -93,12 +91,8 @@ def shading_points(cs, ray_scene, g, phong_points: bool, reflection: int, thread
 
     terms = np.empty((n_points, 12))
     if n_points:
-        # Without textures, and with models that raster/phong.py draws, the points are lit in
-        # blocks on SIMD lanes (the same sums, to float64 rounding); else one by one.
-        textured = any(m.kd_texture is not None for m in cs.material_list)
-        fast = not textured and bool(np.isin(cs.materials[:, M_MODEL], RASTER_ROWS_CODES).all())
-        run_chunks(shade_point_blocks if fast else shade_points_chunk, max(1, min(4 * threads, n_points // 4096)),
-                   threads, ShadingSites(X, NS, V, pmat, ptex), cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
+        run_chunks(shade_points_chunk, max(1, min(4 * threads, n_points // 4096)), threads,
+                   ShadingSites(X, NS, V, pmat, ptex), cs.materials, cs.lights, np.ascontiguousarray(vis), reflection, cs.ambient, terms)
         shade_area_lights(cs, ray_scene, PlacedPoints(X, NS, NO, V, pmat), ptex, terms,
                           reflection == REFLECTION_NORMALIZED, threads)
     albedo = cs.materials[pmat, M_KD:M_KD + 3] * ptex if n_points else np.zeros((0, 3))
