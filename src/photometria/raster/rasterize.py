@@ -224,6 +224,44 @@ def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
     return lo, min(hi, root + 1.0)
 
 
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
+              g_tri, g_b1, g_b2, g_key):
+    """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
+    one by one: the edge functions, the depth test, and the barycentrics of the original
+    triangle where it wins (``_draw`` and ``_draw_wide`` share it)."""
+    for i in range(ia, ib + 1):
+        px = i + ox
+        # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
+        l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
+        l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
+        l2 = 1.0 - l0 - l1
+        if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
+            continue
+        if ortho:
+            key = -(l0 * z0 + l1 * z1 + l2 * z2)
+        else:
+            key = l0 * w0 + l1 * w1 + l2 * w2
+        if key <= g_key[j, i, s]:
+            continue
+        g_key[j, i, s] = key
+        g_tri[j, i, s] = t
+        if ortho:
+            b0 = l0; b1 = l1; b2 = l2
+        else:
+            b0 = l0 * w0 / key
+            b1 = l1 * w1 / key
+            b2 = l2 * w2 / key
+        if piece >= 0:
+            # Back to the original triangle's barycentrics.
+            c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
+            c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
+            b1 = c1p
+            b2 = c2p
+        g_b1[j, i, s] = b1
+        g_b2[j, i, s] = b2
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
           sample_off, g_tri, g_b1, g_b2, g_key):
@@ -262,36 +300,8 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                     continue
                 ia = max(i_lo, int(math.floor(lo - ox)))
                 ib = min(i_hi, int(math.ceil(hi - ox)))
-            for i in range(ia, ib + 1):
-                px = i + ox
-                # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
-                l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
-                l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
-                l2 = 1.0 - l0 - l1
-                if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
-                    continue
-                if ortho:
-                    key = -(l0 * z0 + l1 * z1 + l2 * z2)
-                else:
-                    key = l0 * w0 + l1 * w1 + l2 * w2
-                if key <= g_key[j, i, s]:
-                    continue
-                g_key[j, i, s] = key
-                g_tri[j, i, s] = t
-                if ortho:
-                    b0 = l0; b1 = l1; b2 = l2
-                else:
-                    b0 = l0 * w0 / key
-                    b1 = l1 * w1 / key
-                    b2 = l2 * w2 / key
-                if piece >= 0:
-                    # Back to the original triangle's barycentrics.
-                    c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
-                    c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
-                    b1 = c1p
-                    b2 = c2p
-                g_b1[j, i, s] = b1
-                g_b2[j, i, s] = b2
+            _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
+                      piece_b, g_tri, g_b1, g_b2, g_key)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -361,36 +371,8 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
                         g_b1[j, i, s] = run[1, q]
                         g_b2[j, i, s] = run[2, q]
                 continue
-            for i in range(ia, ib + 1):
-                px = i + ox
-                # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
-                l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
-                l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
-                l2 = 1.0 - l0 - l1
-                if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
-                    continue
-                if ortho:
-                    key = -(l0 * z0 + l1 * z1 + l2 * z2)
-                else:
-                    key = l0 * w0 + l1 * w1 + l2 * w2
-                if key <= g_key[j, i, s]:
-                    continue
-                g_key[j, i, s] = key
-                g_tri[j, i, s] = t
-                if ortho:
-                    b0 = l0; b1 = l1; b2 = l2
-                else:
-                    b0 = l0 * w0 / key
-                    b1 = l1 * w1 / key
-                    b2 = l2 * w2 / key
-                if piece >= 0:
-                    # Back to the original triangle's barycentrics.
-                    c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
-                    c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
-                    b1 = c1p
-                    b2 = c2p
-                g_b1[j, i, s] = b1
-                g_b2[j, i, s] = b2
+            _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
+                      piece_b, g_tri, g_b1, g_b2, g_key)
 
 
 @njit(cache=True, nogil=True, inline="always")
