@@ -225,6 +225,25 @@ def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area):
+    """(covered, ia, ib): the pixels ia … ib of a wide triangle's row (pixels i_lo … i_hi, sample
+    offset ox; c = y − py per corner) that its edges may cover (``_edge_span``); covered False
+    where they certainly cover none."""
+    # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
+    # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far below 1e-15 of
+    # the products' sizes (a few float64 ulps).
+    err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
+    lo = i_lo + ox
+    hi = i_hi + ox
+    lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
+    lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
+    lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
+    if not (lo <= hi):
+        return False, i_lo, i_hi
+    return True, max(i_lo, int(math.floor(lo - ox))), min(i_hi, int(math.ceil(hi - ox)))
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
               g_tri, g_b1, g_b2, g_key):
     """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
@@ -287,19 +306,9 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
             ia = i_lo
             ib = i_hi
             if wide:
-                # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
-                # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far
-                # below 1e-15 of the products' sizes (a few float64 ulps).
-                err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
-                lo = i_lo + ox
-                hi = i_hi + ox
-                lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
-                lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
-                lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
-                if not (lo <= hi):
+                covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
+                if not covered:
                     continue
-                ia = max(i_lo, int(math.floor(lo - ox)))
-                ib = min(i_hi, int(math.ceil(hi - ox)))
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
                       piece_b, g_tri, g_b1, g_b2, g_key)
 
@@ -328,19 +337,9 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
             ia = i_lo
             ib = i_hi
             if wide:
-                # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
-                # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far
-                # below 1e-15 of the products' sizes (a few float64 ulps).
-                err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
-                lo = i_lo + ox
-                hi = i_hi + ox
-                lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
-                lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
-                lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
-                if not (lo <= hi):
+                covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
+                if not covered:
                     continue
-                ia = max(i_lo, int(math.floor(lo - ox)))
-                ib = min(i_hi, int(math.ceil(hi - ox)))
             if ia < span[j, 0]:
                 span[j, 0] = ia
             if ib > span[j, 1]:
