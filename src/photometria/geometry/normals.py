@@ -26,6 +26,14 @@ def _as_arrays(V, F):
     return V, F
 
 
+@njit(cache=True, nogil=True, inline="always")
+def face_cross(V, a, b, c):
+    """(b − a) × (c − a) for the vertices a, b, c of V: the face normal times twice the area."""
+    e1x, e1y, e1z = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+    e2x, e2y, e2z = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+    return e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+
+
 @njit(cache=True)
 def _face_kernel(V, F, want_angles):
     """Per triangle: unit normal (zero if degenerate), |(b-a) × (c-a)| (twice the area) and,
@@ -36,11 +44,7 @@ def _face_kernel(V, F, want_angles):
     angles = np.zeros((m, 3)) if want_angles else np.zeros((0, 3))
     for t in range(m):
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
-        e1x, e1y, e1z = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
-        e2x, e2y, e2z = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
-        nx = e1y * e2z - e1z * e2y
-        ny = e1z * e2x - e1x * e2z
-        nz = e1x * e2y - e1y * e2x
+        nx, ny, nz = face_cross(V, a, b, c)
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         area2[t] = length
         if length > 0.0:
@@ -50,6 +54,8 @@ def _face_kernel(V, F, want_angles):
         if want_angles:
             # atan2(|u × w|, u · w) for each corner: |u × w| is the same doubled area at every
             # corner, and atan2 stays accurate near 0 and π where acos loses digits.
+            e1x, e1y, e1z = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+            e2x, e2y, e2z = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
             e3x, e3y, e3z = V[c, 0] - V[b, 0], V[c, 1] - V[b, 1], V[c, 2] - V[b, 2]
             angles[t, 0] = np.arctan2(length, e1x * e2x + e1y * e2y + e1z * e2z)
             angles[t, 1] = np.arctan2(length, -(e1x * e3x + e1y * e3y + e1z * e3z))

@@ -22,6 +22,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..geometry.normals import face_cross
+
 __all__ = ["Occluders", "occluders", "PIECE_OTHER", "PIECE_FLAT", "PIECE_CONVEX_OUT", "PIECE_CONVEX_IN"]
 
 PIECE_OTHER = 0        # neither: any ray may hit it
@@ -125,11 +127,7 @@ def _classify(V, F, piece, K, tol, budget):
         if not (out_ok[k] or in_ok[k]):
             continue
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
-        e10, e11, e12 = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
-        e20, e21, e22 = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
-        n0 = e11 * e22 - e12 * e21
-        n1 = e12 * e20 - e10 * e22
-        n2 = e10 * e21 - e11 * e20
+        n0, n1, n2 = face_cross(V, a, b, c)
         ln = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
         if not ln > 0.0:
             continue  # a degenerate face has no plane; its vertices are checked against the others'
