@@ -183,12 +183,22 @@ def timed_render(scene, probe):
     return t["end"] - t["start"], img, stages
 
 
-def time_photometria(scene, repeats, warmup):
+def time_photometria(scene, repeats, warmup, keep_frames=False):
+    """(median seconds, the last Image, {stage: median seconds}, every frame's seconds).
+
+    Like the peer, which draws every frame into the same framebuffer, each frame's image is
+    dropped when the next one is drawn (a viewer's or an animation's loop), unless
+    ``keep_frames``: then every image is held until the end, and each frame's outputs need new
+    memory (raster/outputs.py)."""
     probe = _Probe()
     with probe.installed():
         for _ in range(warmup):
             timed_render(scene, probe)
-        runs = [timed_render(scene, probe) for _ in range(repeats)]
+        runs = []
+        for _ in range(repeats):
+            if runs and not keep_frames:
+                runs[-1] = runs[-1][:1] + (None,) + runs[-1][2:]
+            runs.append(timed_render(scene, probe))
     secs = [r[0] for r in runs]
     stage_names = list(runs[-1][2])
     stages = {k: statistics.median(r[2].get(k, 0.0) for r in runs) for k in stage_names}
@@ -291,6 +301,10 @@ def main(argv=None):
     ap.add_argument("--save", metavar="DIR", help="write both images of each case as PFM")
     ap.add_argument("--json-out", metavar="FILE", help="write the results as JSON")
     ap.add_argument("--no-demo", action="store_true", help="skip the demo scene's 640×480 frame time")
+    ap.add_argument("--keep-frames", action="store_true",
+                    help="hold every frame's image until the end (each frame's outputs then need new "
+                         "memory); by default each is dropped when the next is drawn, as the peer "
+                         "draws every frame into one framebuffer")
     args = ap.parse_args(argv)
 
     peer_python, how = find_peer_python(args.peer_python)
@@ -300,6 +314,7 @@ def main(argv=None):
     tmp = tempfile.mkdtemp(prefix="raster_vs_llvmpipe-")
     print(f"# photometria {pm.__version__}: {threads} thread(s) of {os.cpu_count()} cores | peer: {how} | "
           f"LP_NUM_THREADS={lp_threads} | median of {args.repeats} after {args.warmup} warm-up | "
+          f"{'every frame held' if args.keep_frames else 'each frame dropped when the next is drawn'} | "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
 
     meshes, results = {}, []
@@ -311,7 +326,7 @@ def main(argv=None):
                 meshes[mesh_name] = scenes.build_mesh(mesh_name)
             mesh = meshes[mesh_name]
             scene = make_scene(mesh, w, h, shading, shadows=False)
-            sec, img, stages, secs = time_photometria(scene, args.repeats, args.warmup)
+            sec, img, stages, secs = time_photometria(scene, args.repeats, args.warmup, args.keep_frames)
             row = {"case": k, "mesh": mesh_name, "triangles": int(mesh[1].shape[0]), "width": w, "height": h,
                    "shading": shading, "photometria_ms": sec * 1e3, "photometria_runs_ms": [s * 1e3 for s in secs],
                    "stages_ms": {n: v * 1e3 for n, v in stages.items()}}
@@ -320,7 +335,7 @@ def main(argv=None):
             del img
             if not args.no_shadows_column:
                 scene_sh = make_scene(mesh, w, h, shading, shadows=True)
-                sec_sh, img_sh, stages_sh, _ = time_photometria(scene_sh, args.repeats, args.warmup)
+                sec_sh, img_sh, stages_sh, _ = time_photometria(scene_sh, args.repeats, args.warmup, args.keep_frames)
                 row["photometria_shadows_ms"] = sec_sh * 1e3
                 row["stages_shadows_ms"] = {n: v * 1e3 for n, v in stages_sh.items()}
                 # On a convex sphere shadows change only pixels near a light's terminator, where a
@@ -422,7 +437,7 @@ def main(argv=None):
     if not args.no_demo:
         from photometria.demo import demo_scene
         scene = demo_scene().with_render(width=640, height=480)
-        sec, _, _, secs = time_photometria(scene, args.repeats, args.warmup)
+        sec, _, _, secs = time_photometria(scene, args.repeats, args.warmup, args.keep_frames)
         demo = {"ms": sec * 1e3, "min_ms": min(secs) * 1e3, "fps": 1.0 / sec}
         print(f"\ndemo scene 640x480 (shadows on): {demo['ms']:.1f} ms/frame (min {demo['min_ms']:.1f}), "
               f"{demo['fps']:.1f} frames/s; load average {os.getloadavg()[0]:.1f}")

@@ -300,6 +300,40 @@ def test_render_keeps_the_last_session_for_the_same_scene():
     np.testing.assert_array_equal(b.rgb, pm.Renderer(scene, shading="gouraud").render().rgb)
 
 
+def test_a_frame_never_writes_into_an_image_the_caller_still_holds(monkeypatch):
+    # Every output is lent from the session's pool (raster/outputs.py) even at this size.
+    import photometria.raster.outputs as outputs
+    monkeypatch.setattr(outputs, "MAP_BYTES", 1)
+    r = pm.Renderer(plane_scene([POINT], shadows=False))
+    first = r.render(aovs=["depth"])
+    kept, kept_depth = first.rgb.copy(), first.aovs["depth"].copy()
+    view = first.rgb[5:9]          # a view outlives its image: it keeps the memory lent
+    r.set("lights.0.intensity", 12.0)
+    second = r.render(aovs=["depth"])
+    np.testing.assert_array_equal(first.rgb, kept)
+    np.testing.assert_array_equal(first.aovs["depth"], kept_depth)
+    assert not np.array_equal(second.rgb, kept)
+    del first
+    r.set("lights.0.intensity", 3.0)
+    third = r.render(aovs=["depth"])
+    np.testing.assert_array_equal(view, kept[5:9])
+    assert not np.shares_memory(third.rgb, view)
+    np.testing.assert_array_equal(third.rgb, pm.render(plane_scene([r.scene.lights[0]], shadows=False)).rgb)
+
+
+def test_a_dropped_frames_memory_is_lent_to_the_next_frame(monkeypatch):
+    import photometria.raster.outputs as outputs
+    monkeypatch.setattr(outputs, "MAP_BYTES", 1)
+    r = pm.Renderer(plane_scene([POINT], shadows=False))
+    img = r.render()
+    address = img.rgb.ctypes.data
+    del img
+    r.set("lights.0.intensity", 12.0)
+    again = r.render()
+    assert again.rgb.ctypes.data == address
+    np.testing.assert_array_equal(again.rgb, pm.Renderer(r.scene).render().rgb)
+
+
 # ---------------------------------------------------------------------------------------------
 # AOVs: only when asked for, lazily on access, unknown names refused
 # ---------------------------------------------------------------------------------------------

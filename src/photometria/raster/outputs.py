@@ -1,18 +1,27 @@
 """A raster frame's output arrays (rgb, AOVs, depth): fresh for every frame, cheap to fill.
 
-The caller keeps what a frame returns, so no later frame may reuse it; what a fresh array costs
-is its memory's first touch, which each chunk of rows asks the kernel to do at once for its own
-rows (``madvise(MADV_POPULATE_WRITE)``, Linux 5.14; the GIL is released meanwhile, so chunks do
-it side by side) before it writes them.
+The caller keeps what a frame returns, so no later frame may write into it while the caller
+holds it. Two things keep a fresh array cheap:
 
-Which pages: numpy asks for transparent huge pages for arrays of 4 MiB and more, the cheapest
-to fill (a 1080p frame's 33 MB in about 3 ms), but where the machine's memory is fragmented
-their first touch waits for the kernel to compact memory: 0.1–0.5 s a frame on a shared 2-core
-VM, several times the frame's own work. So a session starts with numpy's arrays and times their
-filling; after a frame whose filling was that slow, it maps ordinary pages for its next
-RETRY_AFTER frames' outputs (about 10 ms a frame, every time), then tries huge ones again.
-Without a session (a one-off render), ordinary pages.
-Elsewhere than Linux, and for small arrays, numpy's own, written as they come.
+- **Recycling.** A session lends each large output from memory it owns (an anonymous mapping,
+  :class:`_Lease`). When the caller drops the frame's image, and with it every array and view of
+  that memory, the mapping goes back to the session's pool, its pages still in place, and a later
+  frame of the same size writes into it without a single page fault: what a loop that draws
+  frame after frame and keeps only the newest (a viewer, an animation, a benchmark) pays. A frame
+  whose image is still held gets new memory, as any numpy array would. The pool keeps at most
+  POOL_DEPTH mappings of each size; more are unmapped.
+- **Filling ahead.** New memory costs its first touch, which each chunk of rows asks the kernel
+  to do at once for its own rows (``madvise(MADV_POPULATE_WRITE)``, Linux 5.14; the GIL is
+  released meanwhile, so chunks do it side by side) before it writes them.
+
+Which pages: transparent huge pages are the cheapest to fill (a 1080p frame's 33 MB in about
+3 ms), but where the machine's memory is fragmented their first touch waits for the kernel to
+compact memory: 0.1–0.5 s a frame on a shared 2-core VM, several times the frame's own work. So a
+session starts by asking for huge pages and times their filling; after a frame whose filling was
+that slow, it maps ordinary pages for its next RETRY_AFTER frames' new outputs (about 10 ms a
+1080p frame, every time), then tries huge ones again. Without a session (a one-off render),
+ordinary pages and no pool. Elsewhere than Linux, and for small arrays, numpy's own arrays,
+written as they come.
 """
 
 from __future__ import annotations
@@ -20,12 +29,14 @@ from __future__ import annotations
 import ctypes
 import mmap
 import sys
+import threading
 import time
 
 import numpy as np
 
-MAP_BYTES = 1 << 22          # outputs of at least this many bytes are filled ahead, or mapped
-MADV_POPULATE_WRITE = 23     # linux/mman.h
+MAP_BYTES = 1 << 22          # outputs of at least this many bytes are lent, filled ahead, or mapped
+MADV_HUGEPAGE = 14           # linux/mman.h
+MADV_POPULATE_WRITE = 23
 PAGE = mmap.PAGESIZE
 # Filling huge pages slower than this (seconds per byte: 2 ms per MB) means the kernel compacts
 # memory for them: they take 0.15 ms per MB otherwise, 8–9 while it compacts, ordinary pages
@@ -34,6 +45,8 @@ STALLED = 2e-9
 # After a frame whose huge pages stalled, this many frames map ordinary pages before huge ones
 # are tried again (the fragmentation comes and goes with the machine's other jobs).
 RETRY_AFTER = 16
+# Free mappings a session keeps per size: a frame's rgb, depth and AOVs of the frame before.
+POOL_DEPTH = 4
 
 _madvise = None
 if sys.platform.startswith("linux"):
@@ -45,9 +58,56 @@ if sys.platform.startswith("linux"):
         _madvise = None
 
 
+class _Pool:
+    """A session's free output mappings, by size in bytes; safe to use from any thread (an
+    image may be dropped in any of them)."""
+
+    def __init__(self):
+        self.free = {}
+        self.lock = threading.Lock()
+
+    def take(self, n):
+        with self.lock:
+            held = self.free.get(n)
+            return held.pop() if held else None
+
+    def give(self, n, mapping):
+        with self.lock:
+            held = self.free.setdefault(n, [])
+            if len(held) < POOL_DEPTH:
+                held.append(mapping)
+
+
+class _Lease:
+    """The owner of one lent mapping: the ``base`` of the array made from it and of every view
+    of that array (numpy ends a view's chain of bases at the first object that is not an
+    ndarray). When the last of them is gone, the mapping goes back to the pool."""
+
+    def __init__(self, pool, n, mapping, shape):
+        self._pool = pool
+        self._n = n
+        self._mapping = mapping  # (mmap, uint8 view of it): the view holds its address still
+        self.__array_interface__ = {"shape": tuple(shape), "typestr": "<f4", "version": 3,
+                                    "data": (mapping[1].ctypes.data, False)}
+
+    def __del__(self):
+        try:
+            self._pool.give(self._n, self._mapping)
+        except Exception:  # at interpreter exit the module's globals may be gone: unmapped then
+            pass
+
+
+def _pool(state):
+    held = getattr(state, "output_pool", None)
+    if held is None:
+        held = state.output_pool = _Pool()
+    return held
+
+
 class Outputs:
-    """A frame's output arrays, made by :meth:`array`, and their filling, timed; ``state``: the
-    session's namespace, which remembers whether huge pages stalled (None: a one-off render)."""
+    """A frame's output arrays, made by :meth:`array`, and the filling of new memory, timed;
+    ``state``: the session's namespace, which holds the pool of recycled mappings and remembers
+    whether huge pages stalled (None: a one-off render)."""
 
     def __init__(self, state=None):
         self.state = state
@@ -55,27 +115,36 @@ class Outputs:
         self.huge = left == 0
         if state is not None and left > 0:
             state.ordinary_page_frames = left - 1
-        self.arrays = []
+        self.arrays = []   # the new ones, whose pages are filled ahead
         self.seconds = 0.0
         self.bytes = 0
 
     def array(self, shape) -> np.ndarray:
-        """A new float32 array of ``shape``, uninitialized (the kernels write every element)."""
+        """A float32 array of ``shape``, uninitialized (the kernels write every element)."""
         n = int(np.prod(shape)) * 4
         if n < MAP_BYTES or _madvise is None:
             return np.empty(shape, dtype=np.float32)
-        if self.huge:
-            a = np.empty(shape, dtype=np.float32)
-        else:
+        if self.state is None:
             buf = mmap.mmap(-1, n, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
             a = np.frombuffer(buf, dtype=np.float32).reshape(shape)
-        self.arrays.append(a)
-        return a
+            self.arrays.append(a)
+            return a
+        pool = _pool(self.state)
+        mapping = pool.take(n)
+        if mapping is None:
+            buf = mmap.mmap(-1, n, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+            mapping = (buf, np.frombuffer(buf, dtype=np.uint8))
+            if self.huge:
+                _madvise(mapping[1].ctypes.data, n, MADV_HUGEPAGE)
+            a = np.asarray(_Lease(pool, n, mapping, shape))
+            self.arrays.append(a)
+            return a
+        return np.asarray(_Lease(pool, n, mapping, shape))
 
     def fill_rows(self, j0: int, j1: int):
-        """Have the kernel fill the pages of rows j0 … j1−1 of every large output at once (where
-        it cannot, the rows' first writes fault page by page, as any array's)."""
-        if j1 <= j0:
+        """Have the kernel fill the pages of rows j0 … j1−1 of every new large output at once
+        (where it cannot, the rows' first writes fault page by page, as any array's)."""
+        if j1 <= j0 or not self.arrays:
             return
         t0 = time.perf_counter()
         n = 0
