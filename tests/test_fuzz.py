@@ -30,6 +30,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+import photometria as pm  # noqa: E402
 from photometria import cli  # noqa: E402
 from photometria.io.images import read_pfm  # noqa: E402
 
@@ -717,6 +718,23 @@ def test_inconsistent_winding_is_tolerated(capsys, tmp_path):
         assert cli.main(["render", str(p), "-o", str(out), *SIZE, "--normals", "face"]) == 0
         images.append(read_pfm(out))
     np.testing.assert_allclose(images[0], images[1], atol=1e-5)
+
+
+@pytest.mark.parametrize("shading, samples, aovs", [("phong", 1, ()), ("phong", 4, ()), ("phong", 1, ("diffuse",)),
+                                                  ("flat", 1, ()), ("gouraud", 4, ("diffuse",))])
+def test_radiance_beyond_float32_saturates_in_every_raster_path(shading, samples, aovs):
+    # Phong rows (one sample, several, with an AOV), point rows (flat), the general resolve (an
+    # AOV): each writes rgb itself, and each must write the largest float32 for an overflow.
+    big = pm.Material(kd=(1e15, 1e15, 1e15), ks=(0.0, 0.0, 0.0))
+    scene = pm.Scene(camera=pm.Camera(position=(0.0, 0.0, 3.0), look_at=(0.0, 0.0, 0.0)),
+                     lights=(pm.PointLight(position=(1.0, 1.0, 2.0), color=(1e15, 1e15, 1e15), intensity=1e15),),
+                     materials={"m": big}, objects=(pm.Object(shape="sphere", material="m"),),
+                     render=pm.RenderSettings(width=16, height=12, shading=shading, samples=samples, shadows=False))
+    rgb = pm.render(scene, aovs=aovs).rgb
+    top = np.finfo(np.float32).max
+    assert np.all(np.isfinite(rgb))
+    assert rgb.max() == top
+    assert rgb.min() == 0.0  # the black background, untouched
 
 
 def test_radiance_products_within_the_limits_stay_finite(capsys, tmp_path):

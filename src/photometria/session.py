@@ -142,7 +142,8 @@ class Renderer:
 
     def _image(self, rgb, aovs, settings, names, lazy, attributes=None) -> Image:
         out = {k: (v if k == "depth" else _saturate(v)) for k, v in aovs.items() if k in names}
-        return Image(_saturate(rgb), out, exposure=settings.exposure, tonemap=settings.tonemap, lazy=lazy,
+        # The raster kernels saturate the rgb they write (raster/outputs.saturate): no scan.
+        return Image(rgb if settings.renderer == "raster" else _saturate(rgb), out, exposure=settings.exposure, tonemap=settings.tonemap, lazy=lazy,
                      attributes=attributes)
 
     def render(self, aovs=(), progress=None, checkpoint=None) -> Image:

@@ -33,6 +33,7 @@ import threading
 import time
 
 import numpy as np
+from numba import njit
 
 MAP_BYTES = 1 << 22          # outputs of at least this many bytes are lent, filled ahead, or mapped
 MADV_HUGEPAGE = 14           # linux/mman.h
@@ -47,6 +48,18 @@ STALLED = 2e-9
 RETRY_AFTER = 16
 # Free mappings a session keeps per size: a frame's rgb, depth and AOVs of the frame before.
 POOL_DEPTH = 4
+
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def saturate(v):
+    """v, or the largest float32 where v would overflow it: a radiance beyond float32's range
+    (inputs near the 1e15 limits multiplied together) is written as that instead of +inf
+    (docs/errors.md: no infinity in an output). NaN stays NaN. The raster kernels write every
+    rgb value through this, so the image needs no full-frame scan afterwards."""
+    return FLOAT32_MAX if v > FLOAT32_MAX else v
+
 
 _madvise = None
 if sys.platform.startswith("linux"):

@@ -28,6 +28,7 @@ from ..shading.records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FA
                                L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
                                M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
                                REFLECTION_CLASSIC)
+from .outputs import saturate
 from .shade import phong_interpolate, phong_orient
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
@@ -412,9 +413,9 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             elif S == 1:
                 for k in range(nb):
                     i = pix[k0 + k]
-                    rgb[j, i, 0] = R[R_T, k] + R[R_T + 3, k] + R[R_T + 6, k]
-                    rgb[j, i, 1] = R[R_T + 1, k] + R[R_T + 4, k] + R[R_T + 7, k]
-                    rgb[j, i, 2] = R[R_T + 2, k] + R[R_T + 5, k] + R[R_T + 8, k]
+                    rgb[j, i, 0] = saturate(R[R_T, k] + R[R_T + 3, k] + R[R_T + 6, k])
+                    rgb[j, i, 1] = saturate(R[R_T + 1, k] + R[R_T + 4, k] + R[R_T + 7, k])
+                    rgb[j, i, 2] = saturate(R[R_T + 2, k] + R[R_T + 5, k] + R[R_T + 8, k])
             else:
                 for k in range(nb):
                     i = PI[k0 + k]
@@ -425,7 +426,7 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             for i in range(W):
                 miss = S - hits[i]
                 for d in range(3):
-                    rgb[j, i, d] = (acc[i, d] + acc[i, 3 + d] + acc[i, 6 + d] + miss * background[d]) * inv_s
+                    rgb[j, i, d] = saturate((acc[i, d] + acc[i, 3 + d] + acc[i, 6 + d] + miss * background[d]) * inv_s)
                 for c in range(7):
                     if want[c]:
                         o = chans[c]
@@ -437,7 +438,7 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             for i in range(W):
                 miss = S - hits[i]
                 for d in range(3):
-                    rgb[j, i, d] = (acc[i, d] + miss * background[d]) * inv_s
+                    rgb[j, i, d] = saturate((acc[i, d] + miss * background[d]) * inv_s)
         if want_depth:
             for i in range(W):
                 depth[j, i] = np.inf

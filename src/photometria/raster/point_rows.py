@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..shading.records import SHADING_FLAT, SHADING_PHONG
+from .outputs import saturate
 from .shade import gouraud_side, interpolate_corners, vertex_side
 
 
@@ -129,8 +130,8 @@ def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
                 acc[i, 3] += DIST[k]
         for i in range(W):
             miss = S - hits[i]
-            rgb[j, i, 0] = (acc[i, 0] + miss * background[0]) * inv_s
-            rgb[j, i, 1] = (acc[i, 1] + miss * background[1]) * inv_s
-            rgb[j, i, 2] = (acc[i, 2] + miss * background[2]) * inv_s
+            rgb[j, i, 0] = saturate((acc[i, 0] + miss * background[0]) * inv_s)
+            rgb[j, i, 1] = saturate((acc[i, 1] + miss * background[1]) * inv_s)
+            rgb[j, i, 2] = saturate((acc[i, 2] + miss * background[2]) * inv_s)
             if want_depth:
                 depth[j, i] = acc[i, 3] / hits[i] if hits[i] > 0 else np.inf

@@ -21,6 +21,7 @@ from ..shading.area import emitted_cosine_at
 from ..shading.local import shade_sample
 from ..shading.records import A_RADIANCE, LIGHT_COLS, M_KD, MATERIAL_COLS, SHADING_FLAT, SHADING_PHONG
 from .bundles import Lighting, ShadowMask
+from .outputs import saturate
 from .shade import gouraud_side, phong_point, vertex_side
 
 # Indices of the resolve output channels; the renderer names them. ``want`` has one flag per
@@ -201,9 +202,9 @@ def shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, view, out):
                 c0 += acc[18]
                 c1 += acc[19]
                 c2 += acc[20]
-            rgb[j, i, 0] = (c0 + miss * background[0]) * inv_s
-            rgb[j, i, 1] = (c1 + miss * background[1]) * inv_s
-            rgb[j, i, 2] = (c2 + miss * background[2]) * inv_s
+            rgb[j, i, 0] = saturate((c0 + miss * background[0]) * inv_s)
+            rgb[j, i, 1] = saturate((c1 + miss * background[1]) * inv_s)
+            rgb[j, i, 2] = saturate((c2 + miss * background[2]) * inv_s)
             if want_depth:
                 hits = S - miss
                 depth[j, i] = dsum / hits if hits > 0 else np.inf
