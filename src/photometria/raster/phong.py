@@ -24,8 +24,8 @@ from numba import njit
 
 from ..shading.lights import arrival
 from ..shading.models import INV_PI, blinn_phong_base, phong_base, specular_normalization
-from ..shading.records import (L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT, L_FALLOFF, L_HARD_EDGE, L_KC, L_KL,
-                               L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
+from ..shading.records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER, L_COS_OUTER, L_DIR, L_EXPONENT,
+                               L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
                                M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
                                REFLECTION_CLASSIC)
 from .outputs import saturate
@@ -55,10 +55,14 @@ def _square(lobe, pb, pw, bit):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _arrivals(kind, rec, ex, n, R):
+def _arrivals(kind, falloff, ranged, rec, ex, n, R):
     """``arrival`` of one light (its record's fields ``rec``, a spot's exponent ``ex``) at the
-    block's samples 0 … n−1, into its rows l and E."""
-    q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard = rec
+    block's samples 0 … n−1, into its rows l and E. ``falloff`` (the light's mode) and ``ranged``
+    (whether it may have a range) stand for the record's fields: constants where this is inlined,
+    so that the loop computes its own falloff only (a select would compute every mode's)."""
+    q0, q1, q2, a0, a1, a2, c0, c1, c2, _, kc, kl, kq, rng, cos_outer, cos_inner, hard = rec
+    if not ranged:
+        rng = 0.0
     for k in range(n):
         lx, ly, lz, dist, e0, e1, e2 = arrival(kind, q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng,
                                                cos_outer, cos_inner, hard, ex, R[R_X, k], R[R_X + 1, k],
@@ -235,14 +239,17 @@ def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, 
     # The light's arrival at every sample, in a loop of its own for each kind of light: the kind
     # (and a spot's exponent 0) known to the compiler leave no branch or pow in the loop.
     rec = (q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, cos_outer, cos_inner, hard)
+    # The commonest point light, inverse-square without a range, has a loop of its own too.
     if kind == LIGHT_DIRECTIONAL:
-        _arrivals(LIGHT_DIRECTIONAL, rec, ex, nb, R)
+        _arrivals(LIGHT_DIRECTIONAL, FALLOFF_NONE, False, rec, ex, nb, R)
+    elif kind == LIGHT_POINT and falloff == FALLOFF_INVERSE_SQUARE and not rng > 0.0:
+        _arrivals(LIGHT_POINT, FALLOFF_INVERSE_SQUARE, False, rec, ex, nb, R)
     elif kind == LIGHT_SPOT and ex == 0.0:
-        _arrivals(LIGHT_SPOT, rec, 0.0, nb, R)
+        _arrivals(LIGHT_SPOT, falloff, True, rec, 0.0, nb, R)
     elif kind == LIGHT_SPOT:
-        _arrivals(LIGHT_SPOT, rec, ex, nb, R)
+        _arrivals(LIGHT_SPOT, falloff, True, rec, ex, nb, R)
     else:
-        _arrivals(LIGHT_POINT, rec, ex, nb, R)
+        _arrivals(LIGHT_POINT, falloff, True, rec, ex, nb, R)
     # n·l, the lobe and the sums, in one loop, the block's model known to the compiler where it
     # has one (one base computed, not both); pow only in blocks with an exponent that is not
     # whole. The common block, one exponent below 2^SHORT_BITS and no illuminance, has a loop of

@@ -33,7 +33,10 @@ def view_vector(x0, x1, x2, eye, fwd, ortho):
     d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if d == 0.0:
         return -fwd[0], -fwd[1], -fwd[2]
-    return d0 / d, d1 / d, d2 / d
+    # One division and three products (the vector's components scaled by 1/d): within an ulp
+    # of three divisions, at a third of their cost on SIMD lanes (docs/renderers/raster.md).
+    r = 1.0 / d
+    return d0 * r, d1 * r, d2 * r
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -72,7 +75,8 @@ def phong_orient(x0, x1, x2, n0, n1, n2, g0, g1, g2, eye, fwd, ortho):
     vector v and the side sgn. Returns (n0, n1, n2, v0, v1, v2, sgn)."""
     ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     if ln > 0.0:
-        n0 /= ln; n1 /= ln; n2 /= ln
+        r = 1.0 / ln  # as in view_vector: one division
+        n0 *= r; n1 *= r; n2 *= r
     else:
         n0 = g0; n1 = g1; n2 = g2
     v0, v1, v2 = view_vector(x0, x1, x2, eye, fwd, ortho)

@@ -36,9 +36,12 @@ def arrival(kind, q0, q1, q2, a0, a1, a2, c0, c1, c2, falloff, kc, kl, kq, rng, 
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
     if d <= 0.0:
         return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
-    lx = dx / d
-    ly = dy / d
-    lz = dz / d
+    # One division, three products (within an ulp of three divisions, a third of their cost);
+    # an inverse-square falloff's 1/d² is (1/d)², the same reciprocal (point.py).
+    r = 1.0 / d
+    lx = dx * r
+    ly = dy * r
+    lz = dz * r
     k = distance_attenuation(falloff, kc, kl, kq, rng, d)
     if kind == LIGHT_SPOT:
         k *= spot_factor(a0, a1, a2, cos_outer, cos_inner, hard_edge, exponent, lx, ly, lz)

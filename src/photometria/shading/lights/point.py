@@ -71,7 +71,9 @@ def describe(light: PointLight) -> str:
 def distance_attenuation(mode, kc, kl, kq, rng, d):
     """att(d): 1/d² (Lambert's second law), 1, or OpenGL's 1/(kc + kl·d + kq·d²); times glTF's range window."""
     if mode == R.FALLOFF_INVERSE_SQUARE:
-        att = 1.0 / (d * d) if d > 0.0 else 0.0
+        # (1/d)·(1/d): the reciprocal ``arrival`` takes for l, so one division serves both.
+        r = 1.0 / d if d > 0.0 else 0.0
+        att = r * r
     elif mode == R.FALLOFF_NONE:
         att = 1.0
     else:
