@@ -13,7 +13,7 @@ from collections import namedtuple
 
 __all__ = ["GBufferArrays", "RasterMesh", "Lighting", "ShadowMask", "ShadingPoints", "RasterView", "FrameBuffers",
            "PointPlaces", "PlacedPoints", "AreaLightSet", "AreaIntegrals", "AreaRays", "ScreenTriangles",
-           "ClippedPieces", "ZBuffer"]
+           "ClippedPieces", "ZBuffer", "ScreenSamples"]
 
 GBufferArrays = namedtuple("GBufferArrays", "tri b1 b2")
 GBufferArrays.__doc__ = """Per pixel sample (H, W, S): the triangle hit (int32, −1 for none) and its barycentrics b1, b2."""
@@ -85,5 +85,13 @@ coordinates in the original triangle bary (Q, 3, 3); the pixel rectangle box (Q,
 
 ZBuffer = namedtuple("ZBuffer", "tri b1 b2 key span")
 ZBuffer.__doc__ = """The z-buffer a frame is drawn into, per pixel sample (H, W, S): the triangle hit tri
-(int32, −1 for none), its barycentrics b1, b2 and the depth key (1/z, or −z orthographic; −inf
-for none); span (H, 2) int32: the first and last pixel of each row that any triangle may cover."""
+(int32, −1 for none), its barycentrics b1, b2 (written by the rasterizer for clipped triangles
+only, the others' worked out when read: ``barycentrics.py``) and the depth key (1/z, or −z
+orthographic; −inf for none); span (H, 2) int32: the first and last pixel of each row that any
+triangle may cover."""
+
+ScreenSamples = namedtuple("ScreenSamples", "sx sy zc clipped sample_off known")
+ScreenSamples.__doc__ = """What a sample's barycentrics are worked out from (``barycentrics.py``): each vertex's
+screen position sx, sy and depth zc (V,) as the rasterizer drew them; clipped (M,) uint8, the
+triangles drawn as near-plane pieces (their samples' b1, b2 are in the G-buffer); the pixel
+sample offsets (S, 2); known: the G-buffer's b1, b2 hold every sample's already (read them)."""

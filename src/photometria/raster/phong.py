@@ -28,6 +28,7 @@ from ..shading.records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER
                                L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
                                M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
                                REFLECTION_CLASSIC)
+from .barycentrics import barycentrics_at, row_coefficients, triangle_corners
 from .outputs import saturate
 from .shade import phong_interpolate, phong_orient
 
@@ -273,12 +274,15 @@ def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, 
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
 @njit(cache=True, nogil=True, error_model="numpy")
-def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
+def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     """Rows j0 … j1−1 of the frame buffers ``out`` as ``resolve.shade_resolve`` computes them
     for a scene whose triangles are all Phong-shaded, without area lights or textures (same
     bundles, less the shading points; ``shadow.vis`` (L, H, W·S) is the shadow rays' answer,
     ``shadows.trace_phong_shadows``). ``span`` (H, 2): no sample of row j outside pixels
-    span[j, 0] … span[j, 1] is hit (``rasterize.GBuffer``)."""
+    span[j, 0] … span[j, 1] is hit (``rasterize.GBuffer``). ``screen`` (a ScreenSamples): the
+    samples' barycentrics are worked out here from their triangles' screen corners
+    (``barycentrics.py``), but where the G-buffer holds them (``screen.known``, or a clipped
+    triangle's)."""
     # The bundles' fields as locals, so the loops below index plain arrays.
     g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
     F, P, N, NG, tri_material = mesh.faces, mesh.positions, mesh.normals, mesh.face_normals, mesh.tri_material
@@ -287,6 +291,7 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
     rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
     eye0, eye1, eye2, fw0, fw1, fw2 = eye[0], eye[1], eye[2], fwd[0], fwd[1], fwd[2]
+    sx, sy, zc, clipped, sample_off, known = screen
     H, W, S = g_tri.shape
     L = lights.shape[0]
     n_max = W * S
@@ -297,11 +302,10 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
         if want[c]:
             want_aovs = True
     want_depth = want[7]
-    # The row's samples that hit: where they are (i·S + s), their pixel, triangle, barycentrics.
+    # The row's samples that hit: where they are (i·S + s), their pixel and triangle.
     pix = np.empty(n_max, dtype=np.int64)
     PI = np.empty(n_max, dtype=np.int64)
     TRI = np.empty(n_max, dtype=np.int64)
-    B1 = np.empty(n_max); B2 = np.empty(n_max)
     R = np.empty((ROWS, BLOCK))   # a block of them, structure of arrays
     acc = np.zeros((W, 21))
     hits = np.zeros(W, dtype=np.int64)
@@ -311,6 +315,8 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
     # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
     bg0 = np.float32(background[0]); bg1 = np.float32(background[1]); bg2 = np.float32(background[2])
     filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
+    stored = True
+    coef = np.zeros((S, 6))  # a run's triangle's ``row_coefficients`` at each sample height
     for j in range(j0, j1):
         n = 0
         for i in range(W):
@@ -322,8 +328,6 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                     pix[n] = i * S + s
                     PI[n] = i
                     TRI[n] = t
-                    B1[n] = g_b1[j, i, s]
-                    B2[n] = g_b2[j, i, s]
                     hits[i] += 1
                     n += 1
         if n == 0:
@@ -352,13 +356,23 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
             nb = min(BLOCK, n - k0)
             # Shading points, then materials, each in a loop of its own (branch-free: SIMD lanes).
             # (phong_point in two loops: the gathers, then the arithmetic.)
-            # (A run of samples of one triangle reads its corners once: the same products as
-            # ``shade.interpolate_corners``, in its order.)
+            # (A run of samples of one triangle reads its corners once, its screen corners too:
+            # the same products as ``shade.interpolate_corners`` and ``barycentrics.py``, in
+            # their order.)
             last = -1
             for k in range(nb):
                 t = TRI[k0 + k]
                 if t != last:
                     last = t
+                    stored = known or clipped[t] != 0
+                    if not stored:
+                        qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, _, _, _, inv_area = triangle_corners(
+                            t, F, sx, sy, zc, ortho)
+                        for s in range(S):
+                            u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
+                                                                        inv_area, j + sample_off[s, 1], ortho)
+                            coef[s, 0] = u1; coef[s, 1] = du1; coef[s, 2] = u2
+                            coef[s, 3] = du2; coef[s, 4] = kk; coef[s, 5] = dk
                     a = F[t, 0]; b = F[t, 1]; c = F[t, 2]
                     pa0 = P[a, 0]; pa1 = P[a, 1]; pa2 = P[a, 2]
                     pb0 = P[b, 0]; pb1 = P[b, 1]; pb2 = P[b, 2]
@@ -367,8 +381,15 @@ def shade_phong_rows(j0, j1, gb, span, mesh, lit, shadow, view, out):
                     nb0 = N[b, 0]; nb1 = N[b, 1]; nb2 = N[b, 2]
                     nc0 = N[c, 0]; nc1 = N[c, 1]; nc2 = N[c, 2]
                     g0 = NG[t, 0]; g1 = NG[t, 1]; g2 = NG[t, 2]
-                b1 = B1[k0 + k]
-                b2 = B2[k0 + k]
+                p = pix[k0 + k]
+                i = PI[k0 + k]
+                s = p - i * S
+                if stored:
+                    b1 = g_b1[j, i, s]
+                    b2 = g_b2[j, i, s]
+                else:
+                    b1, b2 = barycentrics_at(i + sample_off[s, 0], coef[s, 0], coef[s, 1], coef[s, 2], coef[s, 3],
+                                             coef[s, 4], coef[s, 5])
                 b0 = 1.0 - b1 - b2
                 R[R_X, k] = b0 * pa0 + b1 * pb0 + b2 * pc0
                 R[R_X + 1, k] = b0 * pa1 + b1 * pb1 + b2 * pc1

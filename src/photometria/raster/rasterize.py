@@ -9,12 +9,14 @@ Pipeline (serial numba kernels, run on chunks by ``parallel.run_chunks``):
    exactly hidden behind the part's front faces).
 3. ``raster_bands``: the image is cut into bands of BAND rows, dealt out to the chunks in turn;
    every chunk walks all primitives in increasing order and draws the rows of its own bands
-   (edge functions at each sample, depth test on 1/z (perspective) or −z (orthographic), and the
-   winning triangle's perspective-correct barycentrics b_k = (λ_k/z_k)/Σ(λ_j/z_j), Heckbert &
-   Moreton 1991). A pixel belongs to one chunk and sees primitives in one order, so the result
-   does not depend on the number of threads; no binning pass is needed.
-The G-buffer holds, per pixel sample, the original triangle id and (b1, b2); everything else —
-position, normals, colours — is interpolated from those later.
+   (edge functions at each sample, depth test on 1/z (perspective) or −z (orthographic)). A
+   pixel belongs to one chunk and sees primitives in one order, so the result does not depend
+   on the number of threads; no binning pass is needed.
+The G-buffer holds, per pixel sample, the original triangle id; its perspective-correct
+barycentrics (b1, b2) are worked out from the triangle's screen corners when they are read
+(``barycentrics.py``: the numbers the depth test used), except for triangles clipped by the near
+plane, whose pieces write them as they are drawn. Everything else — position, normals, colours —
+is interpolated from those later.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .barycentrics import depth_key, edge_weights, fill_barycentrics, perspective_barycentrics, triangle_area
 from .bundles import ClippedPieces, ScreenTriangles, ZBuffer
 from .parallel import run_chunks
 from .topology import back_face_cull
@@ -247,38 +250,24 @@ def _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area):
 def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
               g_tri, g_b1, g_b2, g_key):
     """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
-    one by one: the edge functions, the depth test, and the barycentrics of the original
-    triangle where it wins (``_draw`` and ``_draw_wide`` share it)."""
+    one by one: the edge functions and the depth test (``barycentrics.py``), and where a clipped
+    piece wins, the barycentrics of its original triangle (a whole triangle's are worked out
+    when read). ``_draw`` and ``_draw_wide`` share it."""
     for i in range(ia, ib + 1):
-        px = i + ox
-        # Edge functions, normalized so that l0 + l1 + l2 = 1 for either winding.
-        l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
-        l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
-        l2 = 1.0 - l0 - l1
+        l0, l1, l2 = edge_weights(i + ox, x0, x1, x2, c0, c1, c2, inv_area)
         if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
             continue
-        if ortho:
-            key = -(l0 * z0 + l1 * z1 + l2 * z2)
-        else:
-            key = l0 * w0 + l1 * w1 + l2 * w2
+        key = depth_key(l0, l1, l2, w0, w1, w2, z0, z1, z2, ortho)
         if key <= g_key[j, i, s]:
             continue
         g_key[j, i, s] = key
         g_tri[j, i, s] = t
-        if ortho:
-            b0 = l0; b1 = l1; b2 = l2
-        else:
-            b0 = l0 * w0 / key
-            b1 = l1 * w1 / key
-            b2 = l2 * w2 / key
         if piece >= 0:
-            # Back to the original triangle's barycentrics.
-            c1p = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
-            c2p = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
-            b1 = c1p
-            b2 = c2p
-        g_b1[j, i, s] = b1
-        g_b2[j, i, s] = b2
+            # The piece's barycentrics, then back to the original triangle's.
+            b1, b2 = perspective_barycentrics(l1, l2, w1, w2, key, ortho)
+            b0 = l0 if ortho else l0 * w0 / key
+            g_b1[j, i, s] = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
+            g_b2[j, i, s] = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -289,7 +278,7 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
     Each sample is tested with the edge functions, whatever the order: a sample position's
     terms that do not change along a row are computed once per row (the same numbers), and a
     wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``)."""
-    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    area = triangle_area(x0, y0, x1, y1, x2, y2)
     if area == 0.0:
         return
     inv_area = 1.0 / area
@@ -318,9 +307,9 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
           sample_off, g_tri, g_b1, g_b2, g_key, span, run):
     """``_draw`` for a triangle at least SPAN_WIDTH pixels wide (not a clipped piece: ``piece`` −1):
     the same tests and numbers, a run of a row's pixels at a time on SIMD lanes; ``span[j]``
-    grows to hold the pixels of row j it tests; ``run`` (3, RUN): scratch. (A function of its own,
+    grows to hold the pixels of row j it tests; ``run`` (RUN,): scratch. (A function of its own,
     so that ``_draw``, called for each of a million small triangles, stays as lean as it was.)"""
-    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    area = triangle_area(x0, y0, x1, y1, x2, y2)
     if area == 0.0:
         return
     inv_area = 1.0 / area
@@ -345,30 +334,23 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
             if ib > span[j, 1]:
                 span[j, 1] = ib
             if wide and piece < 0:
-                # A run of pixels at a time: first the edge functions, the depth key and the
-                # barycentrics of every pixel (one loop on SIMD lanes, into ``run``), then the
-                # depth test and the writes. The same numbers as the loop below.
+                # A run of pixels at a time: first the edge functions and the depth key of every
+                # pixel (one loop on SIMD lanes, into ``run``), then the depth test and the
+                # writes. The same numbers as the loop below.
                 for r0 in range(ia, ib + 1, RUN):
                     m = min(RUN, ib + 1 - r0)
                     for q in range(m):
-                        px = (r0 + q) + ox
-                        l0 = ((x1 - px) * c2 - (x2 - px) * c1) * inv_area
-                        l1 = ((x2 - px) * c0 - (x0 - px) * c2) * inv_area
-                        l2 = 1.0 - l0 - l1
+                        l0, l1, l2 = edge_weights((r0 + q) + ox, x0, x1, x2, c0, c1, c2, inv_area)
                         outside = (l0 < 0.0) | (l1 < 0.0) | (l2 < 0.0)
-                        key = -(l0 * z0 + l1 * z1 + l2 * z2) if ortho else l0 * w0 + l1 * w1 + l2 * w2
-                        run[0, q] = -np.inf if outside else key
-                        run[1, q] = l1 if ortho else l1 * w1 / key
-                        run[2, q] = l2 if ortho else l2 * w2 / key
+                        key = depth_key(l0, l1, l2, w0, w1, w2, z0, z1, z2, ortho)
+                        run[q] = -np.inf if outside else key
                     for q in range(m):
-                        key = run[0, q]
+                        key = run[q]
                         i = r0 + q
                         if key <= g_key[j, i, s]:
                             continue
                         g_key[j, i, s] = key
                         g_tri[j, i, s] = t
-                        g_b1[j, i, s] = run[1, q]
-                        g_b2[j, i, s] = run[2, q]
                 continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
                       piece_b, g_tri, g_b1, g_b2, g_key)
@@ -407,7 +389,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
             span[j, 0] = W
             span[j, 1] = -1
     n_tris = F.shape[0]
-    run = np.empty((3, RUN))
+    run = np.empty(RUN)
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     # Whose band is it: a table, not an integer division per triangle (a million of them).
     mine = np.zeros(n_bands, dtype=np.bool_)
@@ -484,13 +466,50 @@ def _zbuffer(state, H, W, S):
 
 class GBuffer:
     """Per pixel sample: ``tri`` (H, W, S) int32 (−1 where nothing is hit) and barycentrics b1, b2;
-    ``span`` (H, 2) int32: in row j, no sample outside pixels span[j, 0] … span[j, 1] is hit."""
+    ``span`` (H, 2) int32: in row j, no sample outside pixels span[j, 0] … span[j, 1] is hit.
 
-    def __init__(self, tri, b1, b2, span):
-        self.tri = tri
-        self.b1 = b1
-        self.b2 = b2
-        self.span = span
+    ``b1`` and ``b2`` are worked out on first read (``barycentrics.fill_barycentrics``, on
+    ``threads`` threads): the Phong rows compute them as they shade, and a frame they light
+    alone never fills them. ``screen``: the frame's screen triangles, ``clipped``, which of them
+    were drawn as near-plane pieces (their samples' b1, b2 are written already), ``sample_off``
+    and ``ortho``: what the formulas need (``phong.shade_phong_rows`` takes them too)."""
+
+    def __init__(self, zb, screen, clipped, sample_off, ortho, threads=1):
+        self.tri = zb.tri
+        self.span = zb.span
+        self.screen = screen
+        self.clipped = clipped
+        self.sample_off = sample_off
+        self.ortho = ortho
+        self._zb = zb
+        self._threads = threads
+        self._filled = False
+
+    def _fill(self):
+        if not self._filled:
+            H = self.tri.shape[0]
+            run_chunks(fill_barycentrics, max(1, min(4 * self._threads, H)), self._threads, self._zb, self.screen,
+                       self.clipped, self.sample_off, self.ortho)
+            self._filled = True
+
+    @property
+    def raw_b1(self):
+        """b1 as the rasterizer left it: written for clipped triangles' samples only."""
+        return self._zb.b1
+
+    @property
+    def raw_b2(self):
+        return self._zb.b2
+
+    @property
+    def b1(self):
+        self._fill()
+        return self._zb.b1
+
+    @property
+    def b2(self):
+        self._fill()
+        return self._zb.b2
 
 
 def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, threads: int = 1,
@@ -549,10 +568,12 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     # others; but every chunk walks all triangles, so fewer for large meshes.
     per_thread = max(1, min(4, 250_000 // max(nt, 1)))
     n_chunks = max(1, min(threads * per_thread, (H + BAND - 1) // BAND))
-    run_chunks(raster_bands, n_chunks, threads, ScreenTriangles(F, sx, sy, zc, box),
+    screen = ScreenTriangles(F, sx, sy, zc, box)
+    sample_off = np.ascontiguousarray(sample_off)
+    run_chunks(raster_bands, n_chunks, threads, screen,
                ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),
-               np.ascontiguousarray(sample_off), cam.orthographic, zb)
-    return GBuffer(zb.tri, zb.b1, zb.b2, zb.span)
+               sample_off, cam.orthographic, zb)
+    return GBuffer(zb, screen, needs_clip, sample_off, cam.orthographic, threads)
 
 
 def _no_cull(state, nt):

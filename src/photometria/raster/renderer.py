@@ -7,7 +7,8 @@ import numpy as np
 from ..sampling.pixel import pixel_sample_offsets
 from ..shading.models import RASTER_ROWS_CODES
 from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
-from .bundles import FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ShadingPoints, ShadowMask
+from .bundles import (FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ScreenSamples, ShadingPoints,
+                      ShadowMask)
 from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key
 from .outputs import Outputs
 from .parallel import run_chunks
@@ -90,7 +91,14 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
     n_chunks = (H + rows - 1) // rows
 
-    gb = GBufferArrays(g.tri, g.b1, g.b2)
+    # The Phong rows work out their samples' barycentrics as they shade (barycentrics.py); every
+    # other kernel reads them from the G-buffer, which fills them on first read.
+    if needs_points or inline_shadows:
+        gb = GBufferArrays(g.tri, g.b1, g.b2)
+    else:
+        gb = GBufferArrays(g.tri, g.raw_b1, g.raw_b2)
+    screen = ScreenSamples(g.screen.sx, g.screen.sy, g.screen.zc, g.clipped, g.sample_off,
+                           needs_points or inline_shadows)
     mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
                       cs.tri_light)
     lit = Lighting(cs.materials, cs.lights, reflection, cs.ambient, area_lights, cs.n_area_lights > 0)
@@ -113,7 +121,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         if inline_shadows and handle:
             trace_phong_shadows(j0, j1, gb, mesh, ray_lights, trace, rview, eps, sample_point, handle, occ, vis)
         if not needs_points:
-            shade_phong_rows(j0, j1, gb, g.span, mesh, lit, shadow, rview, out)
+            shade_phong_rows(j0, j1, gb, g.span, screen, mesh, lit, shadow, rview, out)
         elif only_points:
             resolve_point_rows(j0, j1, gb, mesh, pts, rview, out)
         else:
