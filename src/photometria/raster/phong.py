@@ -17,7 +17,6 @@ and with twenty of them it gives up and leaves the loop scalar.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit
@@ -30,7 +29,7 @@ from ..shading.records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER
                                REFLECTION_CLASSIC)
 from .barycentrics import barycentrics_at, row_coefficients, triangle_corners
 from .outputs import saturate
-from .shade import phong_interpolate, phong_orient
+from .shade import phong_orient_ray
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
 MODEL_ANY = -1               # a block whose samples' models differ
@@ -290,7 +289,6 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     vis, has_vis = shadow.vis, shadow.known
     eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
     rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
-    eye0, eye1, eye2, fw0, fw1, fw2 = eye[0], eye[1], eye[2], fwd[0], fwd[1], fwd[2]
     sx, sy, zc, clipped, sample_off, known = screen
     H, W, S = g_tri.shape
     L = lights.shape[0]
@@ -315,21 +313,39 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
     bg0 = np.float32(background[0]); bg1 = np.float32(background[1]); bg2 = np.float32(background[2])
     filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
-    stored = True
     coef = np.zeros((S, 6))  # a run's triangle's ``row_coefficients`` at each sample height
+    ox0 = sample_off[0, 0]; oy0 = sample_off[0, 1]
+    # One sample a pixel and no AOVs: each pixel is written once, where its sample is known to
+    # hit or miss, without the per-pixel sums (``direct``).
+    direct = S == 1 and not want_aovs
     for j in range(j0, j1):
         n = 0
-        for i in range(W):
-            hits[i] = 0
-        for i in range(max(span[j, 0], 0), min(span[j, 1], W - 1) + 1):
-            for s in range(S):
-                t = g_tri[j, i, s]
+        lo = max(span[j, 0], 0)
+        hi = min(span[j, 1], W - 1)
+        if direct:
+            for i in range(lo, hi + 1):
+                t = g_tri[j, i, 0]
                 if t >= 0:
-                    pix[n] = i * S + s
+                    pix[n] = i
                     PI[n] = i
                     TRI[n] = t
-                    hits[i] += 1
                     n += 1
+                else:
+                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
+                    if want_depth:
+                        depth[j, i] = np.inf
+        else:
+            for i in range(W):
+                hits[i] = 0
+            for i in range(lo, hi + 1):
+                for s in range(S):
+                    t = g_tri[j, i, s]
+                    if t >= 0:
+                        pix[n] = i * S + s
+                        PI[n] = i
+                        TRI[n] = t
+                        hits[i] += 1
+                        n += 1
         if n == 0:
             for i in range(W):
                 for d in range(3):
@@ -345,10 +361,17 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                                 o[j, i, d] = 0.0
             continue
         if not want_aovs:
-            if S == 1:
-                # The background everywhere; the samples that hit overwrite it below.
-                for i in range(W):
+            if direct:
+                # The background outside the span (inside it, the misses have it already).
+                for i in range(lo):
                     rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
+                for i in range(hi + 1, W):
+                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
+                if want_depth:
+                    for i in range(lo):
+                        depth[j, i] = np.inf
+                    for i in range(hi + 1, W):
+                        depth[j, i] = np.inf
             else:
                 for i in range(W):
                     acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0
@@ -359,62 +382,82 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
             # (A run of samples of one triangle reads its corners once, its screen corners too:
             # the same products as ``shade.interpolate_corners`` and ``barycentrics.py``, in
             # their order.)
-            last = -1
-            for k in range(nb):
+            # A run of samples of one triangle (k … e−1) reads its corners and screen corners
+            # once; its barycentrics (into rows R_L, R_L + 1, free until the lights) and then
+            # its positions and normals are loops of their own over the run, on SIMD lanes.
+            k = 0
+            while k < nb:
                 t = TRI[k0 + k]
-                if t != last:
-                    last = t
-                    stored = known or clipped[t] != 0
-                    if not stored:
-                        qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, _, _, _, inv_area = triangle_corners(
-                            t, F, sx, sy, zc, ortho)
+                e = k + 1
+                while e < nb and TRI[k0 + e] == t:
+                    e += 1
+                if known or clipped[t] != 0:
+                    for q in range(k, e):
+                        i = PI[k0 + q]
+                        s = pix[k0 + q] - i * S
+                        R[R_L, q] = g_b1[j, i, s]
+                        R[R_L + 1, q] = g_b2[j, i, s]
+                else:
+                    qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, _, _, _, inv_area = triangle_corners(
+                        t, F, sx, sy, zc, ortho)
+                    if S == 1:
+                        u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
+                                                                    inv_area, j + oy0, ortho)
+                        for q in range(k, e):
+                            b1, b2 = barycentrics_at(PI[k0 + q] + ox0, u1, du1, u2, du2, kk, dk)
+                            R[R_L, q] = b1
+                            R[R_L + 1, q] = b2
+                    else:
                         for s in range(S):
                             u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
                                                                         inv_area, j + sample_off[s, 1], ortho)
                             coef[s, 0] = u1; coef[s, 1] = du1; coef[s, 2] = u2
                             coef[s, 3] = du2; coef[s, 4] = kk; coef[s, 5] = dk
-                    a = F[t, 0]; b = F[t, 1]; c = F[t, 2]
-                    pa0 = P[a, 0]; pa1 = P[a, 1]; pa2 = P[a, 2]
-                    pb0 = P[b, 0]; pb1 = P[b, 1]; pb2 = P[b, 2]
-                    pc0 = P[c, 0]; pc1 = P[c, 1]; pc2 = P[c, 2]
-                    na0 = N[a, 0]; na1 = N[a, 1]; na2 = N[a, 2]
-                    nb0 = N[b, 0]; nb1 = N[b, 1]; nb2 = N[b, 2]
-                    nc0 = N[c, 0]; nc1 = N[c, 1]; nc2 = N[c, 2]
-                    g0 = NG[t, 0]; g1 = NG[t, 1]; g2 = NG[t, 2]
-                p = pix[k0 + k]
-                i = PI[k0 + k]
-                s = p - i * S
-                if stored:
-                    b1 = g_b1[j, i, s]
-                    b2 = g_b2[j, i, s]
-                else:
-                    b1, b2 = barycentrics_at(i + sample_off[s, 0], coef[s, 0], coef[s, 1], coef[s, 2], coef[s, 3],
-                                             coef[s, 4], coef[s, 5])
-                b0 = 1.0 - b1 - b2
-                R[R_X, k] = b0 * pa0 + b1 * pb0 + b2 * pc0
-                R[R_X + 1, k] = b0 * pa1 + b1 * pb1 + b2 * pc1
-                R[R_X + 2, k] = b0 * pa2 + b1 * pb2 + b2 * pc2
-                R[R_N, k] = b0 * na0 + b1 * nb0 + b2 * nc0
-                R[R_N + 1, k] = b0 * na1 + b1 * nb1 + b2 * nc1
-                R[R_N + 2, k] = b0 * na2 + b1 * nb2 + b2 * nc2
-                R[R_V, k] = g0; R[R_V + 1, k] = g1; R[R_V + 2, k] = g2
+                        for q in range(k, e):
+                            i = PI[k0 + q]
+                            s = pix[k0 + q] - i * S
+                            b1, b2 = barycentrics_at(i + sample_off[s, 0], coef[s, 0], coef[s, 1], coef[s, 2],
+                                                     coef[s, 3], coef[s, 4], coef[s, 5])
+                            R[R_L, q] = b1
+                            R[R_L + 1, q] = b2
+                a = F[t, 0]; b = F[t, 1]; c = F[t, 2]
+                pa0 = P[a, 0]; pa1 = P[a, 1]; pa2 = P[a, 2]
+                pb0 = P[b, 0]; pb1 = P[b, 1]; pb2 = P[b, 2]
+                pc0 = P[c, 0]; pc1 = P[c, 1]; pc2 = P[c, 2]
+                na0 = N[a, 0]; na1 = N[a, 1]; na2 = N[a, 2]
+                nb0 = N[b, 0]; nb1 = N[b, 1]; nb2 = N[b, 2]
+                nc0 = N[c, 0]; nc1 = N[c, 1]; nc2 = N[c, 2]
+                g0 = NG[t, 0]; g1 = NG[t, 1]; g2 = NG[t, 2]
+                for q in range(k, e):
+                    b1 = R[R_L, q]
+                    b2 = R[R_L + 1, q]
+                    b0 = 1.0 - b1 - b2
+                    R[R_X, q] = b0 * pa0 + b1 * pb0 + b2 * pc0
+                    R[R_X + 1, q] = b0 * pa1 + b1 * pb1 + b2 * pc1
+                    R[R_X + 2, q] = b0 * pa2 + b1 * pb2 + b2 * pc2
+                    R[R_N, q] = b0 * na0 + b1 * nb0 + b2 * nc0
+                    R[R_N + 1, q] = b0 * na1 + b1 * nb1 + b2 * nc1
+                    R[R_N + 2, q] = b0 * na2 + b1 * nb2 + b2 * nc2
+                    R[R_V, q] = g0; R[R_V + 1, q] = g1; R[R_V + 2, q] = g2
+                k = e
             for k in range(nb):
-                n0, n1, n2, v0, v1, v2, sgn = phong_orient(R[R_X, k], R[R_X + 1, k], R[R_X + 2, k],
-                                                           R[R_N, k], R[R_N + 1, k], R[R_N + 2, k],
-                                                           R[R_V, k], R[R_V + 1, k], R[R_V + 2, k], eye, fwd, ortho)
+                n0, n1, n2, v0, v1, v2, sgn, dist = phong_orient_ray(R[R_X, k], R[R_X + 1, k], R[R_X + 2, k],
+                                                                     R[R_N, k], R[R_N + 1, k], R[R_N + 2, k],
+                                                                     R[R_V, k], R[R_V + 1, k], R[R_V + 2, k],
+                                                                     eye, fwd, ortho)
                 R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
                 R[R_V, k] = v0; R[R_V + 1, k] = v1; R[R_V + 2, k] = v2
+                R[R_D, k] = dist
             for k in range(nb):
                 MB[k] = tri_material[TRI[k0 + k]]
             block_model, block_pw, block_whole, filled = block_materials(MB, nb, m_model, m_whole, m_num, filled, R)
             if want_depth:
-                for k in range(nb):
-                    e0 = R[R_X, k] - eye0
-                    e1 = R[R_X + 1, k] - eye1
-                    e2 = R[R_X + 2, k] - eye2
-                    R[R_D, k] = (e0 * fw0 + e1 * fw1 + e2 * fw2) if ortho else math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-                for k in range(nb):
-                    dsum[PI[k0 + k]] += R[R_D, k]
+                if direct:
+                    for k in range(nb):
+                        depth[j, PI[k0 + k]] = R[R_D, k]
+                else:
+                    for k in range(nb):
+                        dsum[PI[k0 + k]] += R[R_D, k]
             if want_aovs:
                 for k in range(nb):
                     i = PI[k0 + k]
@@ -467,10 +510,10 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                 miss = S - hits[i]
                 for d in range(3):
                     rgb[j, i, d] = saturate((acc[i, d] + miss * background[d]) * inv_s)
-        if want_depth:
+        if want_depth and not direct:
             for i in range(W):
                 depth[j, i] = np.inf
-            for i in range(max(span[j, 0], 0), min(span[j, 1], W - 1) + 1):
+            for i in range(lo, hi + 1):
                 if hits[i] > 0:
                     depth[j, i] = dsum[i] / hits[i]
                 dsum[i] = 0.0

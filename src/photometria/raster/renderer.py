@@ -6,7 +6,7 @@ import numpy as np
 
 from ..sampling.pixel import pixel_sample_offsets
 from ..shading.models import RASTER_ROWS_CODES
-from ..shading.records import AREA_COLS, M_KD, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
+from ..shading.records import AREA_COLS, M_MODEL, REFLECTION_CLASSIC, REFLECTION_NORMALIZED, SHADING_PHONG
 from .bundles import (FrameBuffers, GBufferArrays, Lighting, RasterMesh, RasterView, ScreenSamples, ShadingPoints,
                       ShadowMask)
 from .frame_cache import keep_gbuffer, phong_visibility, points_cache, reused_gbuffer, view_key

@@ -25,18 +25,26 @@ from .parallel import run_chunks
 @njit(cache=True, nogil=True, inline="always")
 def view_vector(x0, x1, x2, eye, fwd, ortho):
     """v: unit vector from x to the eye; the reverse view direction for an orthographic camera."""
-    if ortho:
-        return -fwd[0], -fwd[1], -fwd[2]
+    v0, v1, v2, _ = view_ray(x0, x1, x2, eye, fwd, ortho)
+    return v0, v1, v2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def view_ray(x0, x1, x2, eye, fwd, ortho):
+    """(v0, v1, v2, depth): ``view_vector`` and x's distance along the camera ray, the depth AOV
+    (docs/aovs.md): |x − eye|, or (x − eye)·forward for an orthographic camera."""
     d0 = eye[0] - x0
     d1 = eye[1] - x1
     d2 = eye[2] - x2
+    if ortho:
+        return -fwd[0], -fwd[1], -fwd[2], -(d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2])
     d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if d == 0.0:
-        return -fwd[0], -fwd[1], -fwd[2]
+        return -fwd[0], -fwd[1], -fwd[2], d
     # One division and three products (the vector's components scaled by 1/d): within an ulp
     # of three divisions, at a third of their cost on SIMD lanes (docs/renderers/raster.md).
     r = 1.0 / d
-    return d0 * r, d1 * r, d2 * r
+    return d0 * r, d1 * r, d2 * r, d
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -73,15 +81,22 @@ def phong_orient(x0, x1, x2, n0, n1, n2, g0, g1, g2, eye, fwd, ortho):
     """The arithmetic half of ``phong_point`` (no memory reads but the camera's): the normal n
     renormalized (the face normal g where it vanishes) and turned toward the eye, the view
     vector v and the side sgn. Returns (n0, n1, n2, v0, v1, v2, sgn)."""
+    n0, n1, n2, v0, v1, v2, sgn, _ = phong_orient_ray(x0, x1, x2, n0, n1, n2, g0, g1, g2, eye, fwd, ortho)
+    return n0, n1, n2, v0, v1, v2, sgn
+
+
+@njit(cache=True, nogil=True, inline="always")
+def phong_orient_ray(x0, x1, x2, n0, n1, n2, g0, g1, g2, eye, fwd, ortho):
+    """``phong_orient``, and x's depth (``view_ray``) last."""
     ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     if ln > 0.0:
-        r = 1.0 / ln  # as in view_vector: one division
+        r = 1.0 / ln  # as in view_ray: one division
         n0 *= r; n1 *= r; n2 *= r
     else:
         n0 = g0; n1 = g1; n2 = g2
-    v0, v1, v2 = view_vector(x0, x1, x2, eye, fwd, ortho)
+    v0, v1, v2, depth = view_ray(x0, x1, x2, eye, fwd, ortho)
     sgn = 1.0 if g0 * v0 + g1 * v1 + g2 * v2 >= 0.0 else -1.0
-    return sgn * n0, sgn * n1, sgn * n2, v0, v1, v2, sgn
+    return sgn * n0, sgn * n1, sgn * n2, v0, v1, v2, sgn, depth
 
 
 @njit(cache=True, nogil=True, inline="always")
