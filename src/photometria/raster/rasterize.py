@@ -366,35 +366,42 @@ def _span_box(span, i_lo, i_hi, j_lo, j_hi):
             span[j, 1] = i_hi
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _clear_band(band, H, W, g_tri, g_key, span):
+    """Band ``band``'s rows emptied: the pixels of the span the last frame drew in (``span``: the
+    rest of each row still holds nothing), and the spans reset."""
+    for j in range(band * BAND, min(H, band * BAND + BAND)):
+        lo = max(span[j, 0], 0)
+        hi = min(span[j, 1], W - 1)
+        if lo <= hi:
+            g_tri[j, lo:hi + 1, :] = -1
+            g_key[j, lo:hi + 1, :] = -np.inf
+        span[j, 0] = W
+        span[j, 1] = -1
+
+
 @njit(cache=True, nogil=True)
 def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
-    """Clear, then z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring):
-    the triangles ``tris`` and clipped pieces ``pieces`` (:mod:`.bundles`) into ``zb``.
+    """Z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring): the
+    triangles ``tris`` and clipped pieces ``pieces`` (:mod:`.bundles`) into ``zb``, each band
+    cleared first (``_clear_band``), and each row's span then that of this frame's triangles.
 
-    Only the pixels of the span the last frame drew in are cleared (``zb.span``: the rest of the
-    row still holds nothing), and each row's span is then that of this frame's triangles."""
+    A band is cleared when the first triangle reaches it (those left untouched, at the end), so
+    that its rows are still in the caches when the triangles next to it in the mesh draw there."""
     F, sx, sy, zc, box = tris.faces, tris.sx, tris.sy, tris.zc, tris.box
     piece_tri, piece_x, piece_y, piece_w, piece_z = pieces.tri, pieces.x, pieces.y, pieces.w, pieces.z
     piece_b, piece_box = pieces.bary, pieces.box
     g_tri, g_b1, g_b2, g_key, span = zb.tri, zb.b1, zb.b2, zb.key, zb.span
     H, W = g_tri.shape[0], g_tri.shape[1]
     n_bands = (H + BAND - 1) // BAND
-    for band in range(chunk, n_bands, n_chunks):
-        for j in range(band * BAND, min(H, band * BAND + BAND)):
-            lo = max(span[j, 0], 0)
-            hi = min(span[j, 1], W - 1)
-            if lo <= hi:
-                g_tri[j, lo:hi + 1, :] = -1
-                g_key[j, lo:hi + 1, :] = -np.inf
-            span[j, 0] = W
-            span[j, 1] = -1
     n_tris = F.shape[0]
     run = np.empty(RUN)
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
-    # Whose band is it: a table, not an integer division per triangle (a million of them).
-    mine = np.zeros(n_bands, dtype=np.bool_)
+    # Whose band is it (a table, not an integer division per triangle: a million of them), and
+    # whether it is cleared yet: 0 another chunk's, 1 this chunk's, 2 this chunk's and cleared.
+    mine = np.zeros(n_bands, dtype=np.int8)
     for band in range(chunk, n_bands, n_chunks):
-        mine[band] = True
+        mine[band] = 1
     for t in range(n_tris):
         i0 = box[t, 0]
         if i0 < 0:
@@ -402,8 +409,11 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
         j0 = box[t, 2]
         j1 = box[t, 3]
         for band in range(j0 // BAND, j1 // BAND + 1):
-            if not mine[band]:
+            if mine[band] == 0:
                 continue
+            if mine[band] == 1:
+                _clear_band(band, H, W, g_tri, g_key, span)
+                mine[band] = 2
             a = F[t, 0]
             b = F[t, 1]
             c = F[t, 2]
@@ -427,8 +437,11 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
         j0 = piece_box[q, 2]
         j1 = piece_box[q, 3]
         for band in range(j0 // BAND, j1 // BAND + 1):
-            if not mine[band]:
+            if mine[band] == 0:
                 continue
+            if mine[band] == 1:
+                _clear_band(band, H, W, g_tri, g_key, span)
+                mine[band] = 2
             ja = max(j0, band * BAND)
             jb = min(j1, band * BAND + BAND - 1)
             _span_box(span, i0, piece_box[q, 1], ja, jb)
@@ -436,6 +449,9 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
                   piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1], ja, jb, ortho, piece_b,
                   sample_off, g_tri, g_b1, g_b2, g_key)
+    for band in range(chunk, n_bands, n_chunks):
+        if mine[band] == 1:
+            _clear_band(band, H, W, g_tri, g_key, span)
 
 
 def _scratch(state, name, shape, dtype):
