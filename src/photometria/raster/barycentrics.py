@@ -23,22 +23,14 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
-def triangle_corners(t, F, sx, sy, zc, ortho):
-    """Triangle t's screen corners (x_k, y_k, pixels), w_k (1/z_k, or 1 orthographic), z_k and
-    1/area (area: twice the signed screen area; 0 where it vanishes, as the rasterizer skips
-    such a triangle)."""
+def triangle_corners(t, tris):
+    """Drawn triangle t's screen corners (x_k, y_k, pixels), w_k (1/z_k, or 1 orthographic) and
+    1/(twice its signed screen area), as the rasterizer worked them out (``tris``: ScreenTriangles)."""
+    F, sx, sy, vw = tris.faces, tris.sx, tris.sy, tris.w
     a = F[t, 0]
     b = F[t, 1]
     c = F[t, 2]
-    x0 = sx[a]; y0 = sy[a]; x1 = sx[b]; y1 = sy[b]; x2 = sx[c]; y2 = sy[c]
-    z0 = zc[a]; z1 = zc[b]; z2 = zc[c]
-    if ortho:
-        w0 = 1.0; w1 = 1.0; w2 = 1.0
-    else:
-        w0 = 1.0 / z0; w1 = 1.0 / z1; w2 = 1.0 / z2
-    area = triangle_area(x0, y0, x1, y1, x2, y2)
-    inv_area = 1.0 / area if area != 0.0 else 0.0
-    return x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, inv_area
+    return sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], vw[a], vw[b], vw[c], tris.inv_area[t]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -112,10 +104,9 @@ def fill_barycentrics(chunk, n_chunks, zb, tris, clipped, sample_off, ortho):
     triangle was drawn whole (``tris``: the screen triangles; ``clipped[t]``: t was drawn as
     near-plane pieces, whose barycentrics the rasterizer wrote already)."""
     g_tri, g_b1, g_b2, span = zb.tri, zb.b1, zb.b2, zb.span
-    F, sx, sy, zc = tris.faces, tris.sx, tris.sy, tris.zc
     H, W, S = g_tri.shape
     last = -1
-    x0 = y0 = x1 = y1 = x2 = y2 = w0 = w1 = w2 = z0 = z1 = z2 = inv_area = 0.0
+    x0 = y0 = x1 = y1 = x2 = y2 = w0 = w1 = w2 = inv_area = 0.0
     for j in range(chunk, H, n_chunks):
         for i in range(max(span[j, 0], 0), min(span[j, 1], W - 1) + 1):
             for s in range(S):
@@ -124,8 +115,7 @@ def fill_barycentrics(chunk, n_chunks, zb, tris, clipped, sample_off, ortho):
                     continue
                 if t != last:
                     last = t
-                    x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, inv_area = triangle_corners(t, F, sx, sy, zc,
-                                                                                                ortho)
+                    x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area = triangle_corners(t, tris)
                 b1, b2 = sample_barycentrics(i + sample_off[s, 0], j + sample_off[s, 1], x0, y0, x1, y1, x2, y2,
                                              w0, w1, w2, inv_area, ortho)
                 g_b1[j, i, s] = b1

@@ -73,10 +73,11 @@ where every model's diffuse factor is Lambert's 1)."""
 
 # What the rasterizer's ``raster_bands`` takes (``rasterize.py``).
 
-ScreenTriangles = namedtuple("ScreenTriangles", "faces sx sy zc box")
+ScreenTriangles = namedtuple("ScreenTriangles", "faces sx sy zc w inv_area box")
 ScreenTriangles.__doc__ = """The triangles on the screen: faces (M, 3) int32; each vertex's screen position sx, sy
-(pixels, y down) and camera depth zc (V,); each triangle's pixel rectangle box (M, 4) int32
-(i0, i1, j0, j1; i0 = −1: not drawn)."""
+(pixels, y down), camera depth zc and w = 1/zc (1 orthographic) (V,); each triangle's 1/(twice its
+signed screen area) inv_area (M,) and pixel rectangle box (M, 4) int32 (i0, i1, j0, j1; i0 = −1:
+not drawn, and inv_area not set)."""
 
 ClippedPieces = namedtuple("ClippedPieces", "tri x y w z bary box")
 ClippedPieces.__doc__ = """Triangles clipped by the near plane, as pieces (Q of them): the original triangle tri
@@ -90,8 +91,8 @@ only, the others' worked out when read: ``barycentrics.py``) and the depth key (
 orthographic; −inf for none); span (H, 2) int32: the first and last pixel of each row that any
 triangle may cover."""
 
-ScreenSamples = namedtuple("ScreenSamples", "sx sy zc clipped sample_off known")
-ScreenSamples.__doc__ = """What a sample's barycentrics are worked out from (``barycentrics.py``): each vertex's
-screen position sx, sy and depth zc (V,) as the rasterizer drew them; clipped (M,) uint8, the
+ScreenSamples = namedtuple("ScreenSamples", "tris clipped sample_off known")
+ScreenSamples.__doc__ = """What a sample's barycentrics are worked out from (``barycentrics.py``): the
+ScreenTriangles the rasterizer drew; clipped (M,) uint8, the
 triangles drawn as near-plane pieces (their samples' b1, b2 are in the G-buffer); the pixel
 sample offsets (S, 2); known: the G-buffer's b1, b2 hold every sample's already (read them)."""

@@ -289,7 +289,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     vis, has_vis = shadow.vis, shadow.known
     eye, fwd, ortho, background = view.eye, view.forward, view.orthographic, view.background
     rgb, chans, depth, want = out.rgb, out.chans, out.depth, out.want
-    sx, sy, zc, clipped, sample_off, known = screen
+    tris, clipped, sample_off, known = screen
     H, W, S = g_tri.shape
     L = lights.shape[0]
     n_max = W * S
@@ -378,13 +378,10 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
         for k0 in range(0, n, BLOCK):
             nb = min(BLOCK, n - k0)
             # Shading points, then materials, each in a loop of its own (branch-free: SIMD lanes).
-            # (phong_point in two loops: the gathers, then the arithmetic.)
-            # (A run of samples of one triangle reads its corners once, its screen corners too:
-            # the same products as ``shade.interpolate_corners`` and ``barycentrics.py``, in
-            # their order.)
             # A run of samples of one triangle (k … e−1) reads its corners and screen corners
-            # once; its barycentrics (into rows R_L, R_L + 1, free until the lights) and then
-            # its positions and normals are loops of their own over the run, on SIMD lanes.
+            # once; its barycentrics (into rows R_L, R_L + 1, free until the lights), then its
+            # positions and normals (the products of ``shade.interpolate_corners``, in its order)
+            # are loops of their own over the run. (One loop for both measured 3% slower.)
             k = 0
             while k < nb:
                 t = TRI[k0 + k]
@@ -398,8 +395,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                         R[R_L, q] = g_b1[j, i, s]
                         R[R_L + 1, q] = g_b2[j, i, s]
                 else:
-                    qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, _, _, _, inv_area = triangle_corners(
-                        t, F, sx, sy, zc, ortho)
+                    qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, inv_area = triangle_corners(t, tris)
                     if S == 1:
                         u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
                                                                     inv_area, j + oy0, ortho)

@@ -40,8 +40,9 @@ def _span(chunk, n_chunks, n):
 
 
 @njit(cache=True, nogil=True)
-def project_vertices(chunk, n_chunks, P, eye, fwd, right, up, ortho, sx_den, sy_den, W, H, sx, sy, zc):
-    """Screen coordinates (pixels, y down) and camera depth z of every vertex.
+def project_vertices(chunk, n_chunks, P, eye, fwd, right, up, ortho, sx_den, sy_den, W, H, sx, sy, zc, vw):
+    """Screen coordinates (pixels, y down), camera depth z and w = 1/z (1 orthographic; 0 behind
+    the eye) of every vertex.
 
     Perspective: x_ndc = x_c/(z·t·W/H), y_ndc = y_c/(z·t); orthographic: x_c/(h·W/H), y_c/h with h
     the half height. ``sx_den`` and ``sy_den`` hold t·W/H and t (or h·W/H and h).
@@ -55,6 +56,7 @@ def project_vertices(chunk, n_chunks, P, eye, fwd, right, up, ortho, sx_den, sy_
         yc = d0 * up[0] + d1 * up[1] + d2 * up[2]
         z = d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]
         zc[k] = z
+        vw[k] = 1.0 if ortho else (1.0 / z if z > 0.0 else 0.0)
         if ortho:
             px = xc / sx_den
             py = yc / sy_den
@@ -102,8 +104,9 @@ def _screen_box(x0, y0, x1, y1, x2, y2, W, H, off_min_x, off_max_x, off_min_y, o
 
 @njit(cache=True, nogil=True)
 def setup_triangles(chunk, n_chunks, F, sx, sy, zc, near, W, H, off_min_x, off_max_x, off_min_y, off_max_y,
-                    cull, box, needs_clip):
-    """Pixel rectangle of each triangle lying wholly in front of the near plane; flags the ones to clip.
+                    cull, box, needs_clip, inv_area):
+    """Pixel rectangle of each triangle lying wholly in front of the near plane, and 1/(twice its
+    signed area) (``barycentrics.triangle_area``); flags the ones to clip.
 
     Dropped triangles (off screen, behind the camera, covering no sample, or a back face where
     ``cull[t]``) get box[t, 0] = −1. Front faces are counter-clockwise seen from the eye, which
@@ -129,6 +132,7 @@ def setup_triangles(chunk, n_chunks, F, sx, sy, zc, near, W, H, off_min_x, off_m
             continue
         if area > 0.0 and cull[t]:
             continue
+        inv_area[t] = 1.0 / area
         _screen_box(sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], W, H, off_min_x, off_max_x, off_min_y, off_max_y,
                     box, t)
 
@@ -388,7 +392,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
 
     A band is cleared when the first triangle reaches it (those left untouched, at the end), so
     that its rows are still in the caches when the triangles next to it in the mesh draw there."""
-    F, sx, sy, zc, box = tris.faces, tris.sx, tris.sy, tris.zc, tris.box
+    F, sx, sy, zc, vw, box = tris.faces, tris.sx, tris.sy, tris.zc, tris.w, tris.box
     piece_tri, piece_x, piece_y, piece_w, piece_z = pieces.tri, pieces.x, pieces.y, pieces.w, pieces.z
     piece_b, piece_box = pieces.bary, pieces.box
     g_tri, g_b1, g_b2, g_key, span = zb.tri, zb.b1, zb.b2, zb.key, zb.span
@@ -417,10 +421,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
             a = F[t, 0]
             b = F[t, 1]
             c = F[t, 2]
-            if ortho:
-                w0 = 1.0; w1 = 1.0; w2 = 1.0
-            else:
-                w0 = 1.0 / zc[a]; w1 = 1.0 / zc[b]; w2 = 1.0 / zc[c]
+            w0 = vw[a]; w1 = vw[b]; w2 = vw[c]
             ja = max(j0, band * BAND)
             jb = min(j1, band * BAND + BAND - 1)
             if box[t, 1] - i0 + 1 >= SPAN_WIDTH:
@@ -552,9 +553,10 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     sx = _scratch(state, "v_sx", (nv,), np.float64)
     sy = _scratch(state, "v_sy", (nv,), np.float64)
     zc = _scratch(state, "v_zc", (nv,), np.float64)
+    vw = _scratch(state, "v_w", (nv,), np.float64)
     n_chunks = max(1, min(4 * threads, (nv + 8191) // 8192))
     run_chunks(project_vertices, n_chunks, threads, P, cam.eye, cam.forward, cam.right, cam.up, cam.orthographic,
-               sx_den, sy_den, W, H, sx, sy, zc)
+               sx_den, sy_den, W, H, sx, sy, zc, vw)
     # The near plane sits a tiny fraction of the scene's size in front of the eye: close enough to
     # never cut visible geometry in practice, far enough to keep 1/z finite.
     near = 1e-7 * cs.extent if not cam.orthographic else 0.0
@@ -562,12 +564,14 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     bounds = (float(offx.min()), float(offx.max()), float(offy.min()), float(offy.max()))
     box = _scratch(state, "t_box", (nt, 4), np.int32)
     needs_clip = _scratch(state, "t_clip", (nt,), np.uint8)
+    inv_area = _scratch(state, "t_inv_area", (nt,), np.float64)
     if cull is None:
         cull = back_face_cull(cs, state, zc, near)
     if cull is None:
         cull = np.zeros(1, dtype=np.bool_) if nt == 0 else _no_cull(state, nt)
     n_chunks = max(1, min(4 * threads, (nt + 8191) // 8192))
-    run_chunks(setup_triangles, n_chunks, threads, F, sx, sy, zc, near, W, H, *bounds, cull, box, needs_clip)
+    run_chunks(setup_triangles, n_chunks, threads, F, sx, sy, zc, near, W, H, *bounds, cull, box, needs_clip,
+               inv_area)
     clip_ids = np.flatnonzero(needs_clip).astype(np.int32) if nt else np.zeros(0, dtype=np.int32)
     if clip_ids.shape[0]:
         piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b = clip_near(
@@ -584,7 +588,7 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     # others; but every chunk walks all triangles, so fewer for large meshes.
     per_thread = max(1, min(4, 250_000 // max(nt, 1)))
     n_chunks = max(1, min(threads * per_thread, (H + BAND - 1) // BAND))
-    screen = ScreenTriangles(F, sx, sy, zc, box)
+    screen = ScreenTriangles(F, sx, sy, zc, vw, inv_area, box)
     sample_off = np.ascontiguousarray(sample_off)
     run_chunks(raster_bands, n_chunks, threads, screen,
                ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),

@@ -97,7 +97,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         gb = GBufferArrays(g.tri, g.b1, g.b2)
     else:
         gb = GBufferArrays(g.tri, g.raw_b1, g.raw_b2)
-    screen = ScreenSamples(g.screen.sx, g.screen.sy, g.screen.zc, g.clipped, g.sample_off,
+    screen = ScreenSamples(g.screen, g.clipped, g.sample_off,
                            needs_points or inline_shadows)
     mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
                       cs.tri_light)
