@@ -518,3 +518,15 @@ def test_ply_end_header_inside_a_comment(tmp_path):
     from photometria.io.meshes import load_mesh
     parts = load_mesh(_binary_ply(tmp_path, "c.ply", "int", (0, 1, 2), comment="comment no end_header here\n"))
     assert parts[0].faces.tolist() == [[0, 1, 2]] and parts[0].vertices.shape == (3, 3)
+
+
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian"])
+@pytest.mark.parametrize("second", ["property float x", "property list uchar int x"])
+def test_ply_property_named_twice_is_an_error(tmp_path, fmt, second):
+    from photometria.io.meshes import load_mesh
+    path = tmp_path / "twice.ply"
+    path.write_bytes(f"ply\nformat {fmt} 1.0\nelement vertex 1\nproperty float x\n{second}\nproperty float z\n"
+                     "end_header\n".encode() + b"\0" * 12)
+    with pytest.raises(PhotometriaError, match="two properties named 'x'") as e:
+        load_mesh(path)
+    assert e.value.line == 5

@@ -71,6 +71,9 @@ def _header(path: Path, data: bytes):
         elif words[0] == "property":
             if not elements:
                 raise bad("a property before any element", no)
+            name = words[-1] if len(words) in (3, 5) else None
+            if name is not None and any(p[0] == name for p in elements[-1].props):
+                raise bad(f"the {elements[-1].name} element has two properties named {name!r}", no)
             if len(words) == 5 and words[1] == "list" and words[2] in _TYPES and words[3] in _TYPES:
                 if _TYPES[words[2]][0] == "f":
                     raise bad(f"a list counted by a {words[2]}", no)
