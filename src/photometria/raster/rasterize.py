@@ -26,7 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .barycentrics import depth_key, edge_weights, fill_barycentrics, perspective_barycentrics, triangle_area
+from .barycentrics import (barycentrics_at, depth_key, edge_weights, fill_barycentrics, perspective_barycentrics,
+                           row_coefficients, triangle_area)
 from .bundles import ClippedPieces, ScreenTriangles, ZBuffer
 from .parallel import run_chunks
 from .topology import back_face_cull
@@ -252,7 +253,7 @@ def _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area):
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
-              g_tri, g_b1, g_b2, g_key):
+              g_tri, g_b1, g_b2, g_key, write_b, coef):
     """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
     one by one: the edge functions and the depth test (``barycentrics.py``), and where a clipped
     piece wins, the barycentrics of its original triangle (a whole triangle's are worked out
@@ -272,11 +273,16 @@ def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, 
             b0 = l0 if ortho else l0 * w0 / key
             g_b1[j, i, s] = b0 * piece_b[piece, 0, 1] + b1 * piece_b[piece, 1, 1] + b2 * piece_b[piece, 2, 1]
             g_b2[j, i, s] = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
+        elif write_b:
+            # A whole triangle's, as ``barycentrics.fill_barycentrics`` would work them out.
+            b1, b2 = barycentrics_at(i + ox, coef[0], coef[1], coef[2], coef[3], coef[4], coef[5])
+            g_b1[j, i, s] = b1
+            g_b2[j, i, s] = b2
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key):
+          sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef):
     """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
 
     Each sample is tested with the edge functions, whatever the order: a sample position's
@@ -296,6 +302,9 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
             c0 = y0 - py
             c1 = y1 - py
             c2 = y2 - py
+            if write_b and piece < 0:
+                u1, du1, u2, du2, kk, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
+                coef[0] = u1; coef[1] = du1; coef[2] = u2; coef[3] = du2; coef[4] = kk; coef[5] = dk
             ia = i_lo
             ib = i_hi
             if wide:
@@ -303,12 +312,12 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
                 if not covered:
                     continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
-                      piece_b, g_tri, g_b1, g_b2, g_key)
+                      piece_b, g_tri, g_b1, g_b2, g_key, write_b, coef)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key, span, run):
+               sample_off, g_tri, g_b1, g_b2, g_key, span, run, write_b, coef):
     """``_draw`` for a triangle at least SPAN_WIDTH pixels wide (not a clipped piece: ``piece`` −1):
     the same tests and numbers, a run of a row's pixels at a time on SIMD lanes; ``span[j]``
     grows to hold the pixels of row j it tests; ``run`` (RUN,): scratch. (A function of its own,
@@ -327,6 +336,9 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
             c0 = y0 - py
             c1 = y1 - py
             c2 = y2 - py
+            if write_b and piece < 0:
+                u1, du1, u2, du2, kk, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
+                coef[0] = u1; coef[1] = du1; coef[2] = u2; coef[3] = du2; coef[4] = kk; coef[5] = dk
             ia = i_lo
             ib = i_hi
             if wide:
@@ -355,9 +367,13 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
                             continue
                         g_key[j, i, s] = key
                         g_tri[j, i, s] = t
+                        if write_b:
+                            b1, b2 = barycentrics_at(i + ox, coef[0], coef[1], coef[2], coef[3], coef[4], coef[5])
+                            g_b1[j, i, s] = b1
+                            g_b2[j, i, s] = b2
                 continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
-                      piece_b, g_tri, g_b1, g_b2, g_key)
+                      piece_b, g_tri, g_b1, g_b2, g_key, write_b, coef)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -385,7 +401,7 @@ def _clear_band(band, H, W, g_tri, g_key, span):
 
 
 @njit(cache=True, nogil=True)
-def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
+def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
     """Z-buffer the rows of bands chunk, chunk + n_chunks, … (see the module docstring): the
     triangles ``tris`` and clipped pieces ``pieces`` (:mod:`.bundles`) into ``zb``, each band
     cleared first (``_clear_band``), and each row's span then that of this frame's triangles.
@@ -400,6 +416,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
     n_bands = (H + BAND - 1) // BAND
     n_tris = F.shape[0]
     run = np.empty(RUN)
+    coef = np.empty(6)  # a row's ``barycentrics.row_coefficients``, where ``write_b``
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     # Whose band is it (a table, not an integer division per triangle: a million of them), and
     # whether it is cleared yet: 0 another chunk's, 1 this chunk's, 2 this chunk's and cleared.
@@ -426,11 +443,12 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
             jb = min(j1, band * BAND + BAND - 1)
             if box[t, 1] - i0 + 1 >= SPAN_WIDTH:
                 _draw_wide(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
-                           i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, span, run)
+                           i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, span, run,
+                           write_b, coef)
             else:
                 _span_box(span, i0, box[t, 1], ja, jb)
                 _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
-                      i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key)
+                      i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
     for q in range(piece_tri.shape[0]):
         i0 = piece_box[q, 0]
         if i0 < 0:
@@ -449,7 +467,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb):
             _draw(piece_tri[q], q, piece_x[q, 0], piece_y[q, 0], piece_x[q, 1], piece_y[q, 1],
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
                   piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1], ja, jb, ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key)
+                  sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
     for band in range(chunk, n_bands, n_chunks):
         if mine[band] == 1:
             _clear_band(band, H, W, g_tri, g_key, span)
@@ -530,12 +548,14 @@ class GBuffer:
 
 
 def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, threads: int = 1,
-              cull=None) -> GBuffer:
+              cull=None, barycentrics: bool = True) -> GBuffer:
     """Resolve visibility of the compiled scene's triangles for every pixel sample.
 
     ``state``: the caller's namespace for buffers kept between frames (see ``render_raster``);
     ``cull``: (M,) bool, triangles whose back faces may be dropped (None: those of closed
-    surfaces seen from outside, ``topology.back_face_cull``).
+    surfaces seen from outside, ``topology.back_face_cull``); ``barycentrics``: write every
+    sample's b1, b2 as the triangles are drawn (else they are worked out on first read, or by
+    the Phong rows as they shade: ``barycentrics.py``), the same numbers either way.
     """
     cam = cs.camera
     W, H, S = width, height, sample_off.shape[0]
@@ -592,8 +612,10 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     sample_off = np.ascontiguousarray(sample_off)
     run_chunks(raster_bands, n_chunks, threads, screen,
                ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),
-               sample_off, cam.orthographic, zb)
-    return GBuffer(zb, screen, needs_clip, sample_off, cam.orthographic, threads)
+               sample_off, cam.orthographic, zb, barycentrics)
+    g = GBuffer(zb, screen, needs_clip, sample_off, cam.orthographic, threads)
+    g._filled = barycentrics
+    return g
 
 
 def _no_cull(state, nt):

@@ -42,20 +42,24 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     sample_off = pixel_sample_offsets(st.samples)
     S = sample_off.shape[0]
 
-    view = view_key(cs, W, H, sample_off)
-    g = reused_gbuffer(state, view)
-    if g is None:
-        keep_gbuffer(state, None, None)  # the kept buffers are redrawn: nothing is kept until they are
-        g = rasterize(cs, W, H, sample_off, state, threads)
-        keep_gbuffer(state, view, g)
-    tick("rasterize")
-
     # Flat and Gouraud triangles are lit at shading points (centroids, vertices); so are Phong
     # samples where area lights or textures need the batched work of area.py / point_textures.
     textured = any(m.kd_texture is not None for m in cs.material_list)
     phong_points = textured or cs.n_area_lights > 0
     needs_points = (phong_points or bool(np.any(cs.tri_shading != SHADING_PHONG))
                     or not bool(np.isin(cs.materials[:, M_MODEL], RASTER_ROWS_CODES).all()))
+    L = cs.lights.shape[0]
+    inline_shadows = bool(st.shadows and ray_scene is not None and L > 0)
+
+    view = view_key(cs, W, H, sample_off)
+    g = reused_gbuffer(state, view)
+    if g is None:
+        keep_gbuffer(state, None, None)  # the kept buffers are redrawn: nothing is kept until they are
+        # The rasterizer writes the samples' barycentrics where kernels other than the Phong rows
+        # read them (they would cost a pass of their own afterwards).
+        g = rasterize(cs, W, H, sample_off, state, threads, barycentrics=needs_points or inline_shadows)
+        keep_gbuffer(state, view, g)
+    tick("rasterize")
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
     if needs_points:
         from .points import shading_points
@@ -77,8 +81,6 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     depth = outputs.array((H, W) if want[-1] else (1, 1))
     background = np.asarray(st.background, dtype=np.float64)
     area_lights = cs.area_lights if cs.n_area_lights else np.zeros((1, AREA_COLS))
-    L = cs.lights.shape[0]
-    inline_shadows = bool(st.shadows and ray_scene is not None and L > 0)
     eps = 1e-5 * cs.extent
     if inline_shadows:
         from .shadows import trace_phong_shadows, visibility_lights
