@@ -159,6 +159,15 @@ def _session(scene, **overrides):
     r.render()
     for x, y in ((WIDTH // 2, HEIGHT // 2), (WIDTH // 4, HEIGHT - 2), (2, 2)):
         r.pick(x, y)
+    # A Phong frame without shadows keeps a z-buffer without barycentrics; a Gouraud frame of it
+    # fills them (raster/barycentrics.fill_barycentrics).
+    from .scene import Camera, Object, PointLight, Scene
+    plain = Scene(camera=Camera(position=(0.0, 0.0, 3.0), look_at=(0.0, 0.0, 0.0)),
+                  lights=(PointLight(position=(1.0, 1.0, 2.0)),), objects=(Object(shape="sphere"),))
+    r = Renderer(plain, width=overrides["width"], height=overrides["height"], shadows=False)
+    r.render()
+    r.set("render.shading", "gouraud")
+    r.render()
 
 
 def cases():
