@@ -92,6 +92,20 @@ def barycentrics_at(px, u1, du1, u2, du2, k, dk):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def store_row_coefficients(coef, k, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho):
+    """``row_coefficients`` into coef[k, 0 … 5] (a row's, kept while its pixels are visited)."""
+    u1, du1, u2, du2, kk, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
+    coef[k, 0] = u1; coef[k, 1] = du1; coef[k, 2] = u2
+    coef[k, 3] = du2; coef[k, 4] = kk; coef[k, 5] = dk
+
+
+@njit(cache=True, nogil=True, inline="always")
+def stored_barycentrics_at(px, coef, k):
+    """``barycentrics_at`` px of the row coefficients stored in coef[k]."""
+    return barycentrics_at(px, coef[k, 0], coef[k, 1], coef[k, 2], coef[k, 3], coef[k, 4], coef[k, 5])
+
+
+@njit(cache=True, nogil=True, inline="always")
 def sample_barycentrics(px, py, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, ortho):
     """(b1, b2) of a triangle (``triangle_corners``) at sample position (px, py)."""
     u1, du1, u2, du2, k, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)

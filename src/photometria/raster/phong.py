@@ -27,7 +27,8 @@ from ..shading.records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER
                                L_FALLOFF, L_HARD_EDGE, L_KC, L_KL, L_KQ, L_POS, L_RANGE, L_RGB, L_TYPE, LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, M_KA,
                                M_KD, M_KS, M_MODEL, M_P, MODEL_BLINN_PHONG, MODEL_LAMBERT, MODEL_PHONG,
                                REFLECTION_CLASSIC)
-from .barycentrics import barycentrics_at, row_coefficients, triangle_corners
+from .barycentrics import (barycentrics_at, row_coefficients, store_row_coefficients, stored_barycentrics_at,
+                           triangle_corners)
 from .outputs import saturate
 from .shade import phong_orient_ray
 
@@ -405,15 +406,12 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                             R[R_L + 1, q] = b2
                     else:
                         for s in range(S):
-                            u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
-                                                                        inv_area, j + sample_off[s, 1], ortho)
-                            coef[s, 0] = u1; coef[s, 1] = du1; coef[s, 2] = u2
-                            coef[s, 3] = du2; coef[s, 4] = kk; coef[s, 5] = dk
+                            store_row_coefficients(coef, s, qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, inv_area,
+                                                   j + sample_off[s, 1], ortho)
                         for q in range(k, e):
                             i = PI[k0 + q]
                             s = pix[k0 + q] - i * S
-                            b1, b2 = barycentrics_at(i + sample_off[s, 0], coef[s, 0], coef[s, 1], coef[s, 2],
-                                                     coef[s, 3], coef[s, 4], coef[s, 5])
+                            b1, b2 = stored_barycentrics_at(i + sample_off[s, 0], coef, s)
                             R[R_L, q] = b1
                             R[R_L + 1, q] = b2
                 a = F[t, 0]; b = F[t, 1]; c = F[t, 2]

@@ -26,8 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .barycentrics import (barycentrics_at, depth_key, edge_weights, fill_barycentrics, perspective_barycentrics,
-                           row_coefficients, triangle_area)
+from .barycentrics import (depth_key, edge_weights, fill_barycentrics, perspective_barycentrics,
+                           store_row_coefficients, stored_barycentrics_at, triangle_area)
 from .bundles import ClippedPieces, ScreenTriangles, ZBuffer
 from .parallel import run_chunks
 from .topology import back_face_cull
@@ -128,7 +128,7 @@ def setup_triangles(chunk, n_chunks, F, sx, sy, zc, near, W, H, off_min_x, off_m
         if za <= near or zb <= near or zcc <= near:
             needs_clip[t] = 1
             continue
-        area = (sx[b] - sx[a]) * (sy[c] - sy[a]) - (sx[c] - sx[a]) * (sy[b] - sy[a])
+        area = triangle_area(sx[a], sy[a], sx[b], sy[b], sx[c], sy[c])
         if area == 0.0 or not math.isfinite(area):
             continue
         if area > 0.0 and cull[t]:
@@ -275,9 +275,27 @@ def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, 
             g_b2[j, i, s] = b0 * piece_b[piece, 0, 2] + b1 * piece_b[piece, 1, 2] + b2 * piece_b[piece, 2, 2]
         elif write_b:
             # A whole triangle's, as ``barycentrics.fill_barycentrics`` would work them out.
-            b1, b2 = barycentrics_at(i + ox, coef[0], coef[1], coef[2], coef[3], coef[4], coef[5])
+            b1, b2 = stored_barycentrics_at(i + ox, coef, 0)
             g_b1[j, i, s] = b1
             g_b2[j, i, s] = b2
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, ortho, fill_coef, coef):
+    """A triangle's row j at sample offset (ox, oy), as ``_draw`` and ``_draw_wide`` begin it:
+    (covered, ia, ib, c0, c1, c2), c_k = y_k − py, the pixels ia … ib to test (a wide triangle's
+    narrowed by ``_row_range``; covered False where none can be), and where ``fill_coef`` the
+    row's barycentric coefficients into coef[0] (``barycentrics.row_coefficients``)."""
+    py = j + oy
+    c0 = y0 - py
+    c1 = y1 - py
+    c2 = y2 - py
+    if fill_coef:
+        store_row_coefficients(coef, 0, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
+    if wide:
+        covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
+        return covered, ia, ib, c0, c1, c2
+    return True, i_lo, i_hi, c0, c1, c2
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -298,19 +316,10 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
         ox = sample_off[s, 0]
         oy = sample_off[s, 1]
         for j in range(j_lo, j_hi + 1):
-            py = j + oy
-            c0 = y0 - py
-            c1 = y1 - py
-            c2 = y2 - py
-            if write_b and piece < 0:
-                u1, du1, u2, du2, kk, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
-                coef[0] = u1; coef[1] = du1; coef[2] = u2; coef[3] = du2; coef[4] = kk; coef[5] = dk
-            ia = i_lo
-            ib = i_hi
-            if wide:
-                covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
-                if not covered:
-                    continue
+            covered, ia, ib, c0, c1, c2 = _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2,
+                                                     inv_area, ortho, write_b and piece < 0, coef)
+            if not covered:
+                continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
                       piece_b, g_tri, g_b1, g_b2, g_key, write_b, coef)
 
@@ -332,19 +341,10 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
         ox = sample_off[s, 0]
         oy = sample_off[s, 1]
         for j in range(j_lo, j_hi + 1):
-            py = j + oy
-            c0 = y0 - py
-            c1 = y1 - py
-            c2 = y2 - py
-            if write_b and piece < 0:
-                u1, du1, u2, du2, kk, dk = row_coefficients(x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
-                coef[0] = u1; coef[1] = du1; coef[2] = u2; coef[3] = du2; coef[4] = kk; coef[5] = dk
-            ia = i_lo
-            ib = i_hi
-            if wide:
-                covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
-                if not covered:
-                    continue
+            covered, ia, ib, c0, c1, c2 = _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2,
+                                                     inv_area, ortho, write_b and piece < 0, coef)
+            if not covered:
+                continue
             if ia < span[j, 0]:
                 span[j, 0] = ia
             if ib > span[j, 1]:
@@ -368,7 +368,7 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
                         g_key[j, i, s] = key
                         g_tri[j, i, s] = t
                         if write_b:
-                            b1, b2 = barycentrics_at(i + ox, coef[0], coef[1], coef[2], coef[3], coef[4], coef[5])
+                            b1, b2 = stored_barycentrics_at(i + ox, coef, 0)
                             g_b1[j, i, s] = b1
                             g_b2[j, i, s] = b2
                 continue
@@ -416,7 +416,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
     n_bands = (H + BAND - 1) // BAND
     n_tris = F.shape[0]
     run = np.empty(RUN)
-    coef = np.empty(6)  # a row's ``barycentrics.row_coefficients``, where ``write_b``
+    coef = np.empty((1, 6))  # a row's ``barycentrics.row_coefficients``, where ``write_b``
     no_piece = np.int64(-1)  # a plain int, so that _draw is compiled once (not for the literal −1)
     # Whose band is it (a table, not an integer division per triangle: a million of them), and
     # whether it is cleared yet: 0 another chunk's, 1 this chunk's, 2 this chunk's and cleared.
@@ -509,7 +509,7 @@ class GBuffer:
     were drawn as near-plane pieces (their samples' b1, b2 are written already), ``sample_off``
     and ``ortho``: what the formulas need (``phong.shade_phong_rows`` takes them too)."""
 
-    def __init__(self, zb, screen, clipped, sample_off, ortho, threads=1):
+    def __init__(self, zb, screen, clipped, sample_off, ortho, threads=1, filled=False):
         self.tri = zb.tri
         self.span = zb.span
         self.screen = screen
@@ -518,7 +518,7 @@ class GBuffer:
         self.ortho = ortho
         self._zb = zb
         self._threads = threads
-        self._filled = False
+        self._filled = filled  # b1, b2 hold every sample's already (the rasterizer wrote them)
 
     def _fill(self):
         if not self._filled:
@@ -613,9 +613,7 @@ def rasterize(cs, width: int, height: int, sample_off: np.ndarray, state=None, t
     run_chunks(raster_bands, n_chunks, threads, screen,
                ClippedPieces(piece_tri, piece_x, piece_y, piece_w, piece_z, piece_b, piece_box),
                sample_off, cam.orthographic, zb, barycentrics)
-    g = GBuffer(zb, screen, needs_clip, sample_off, cam.orthographic, threads)
-    g._filled = barycentrics
-    return g
+    return GBuffer(zb, screen, needs_clip, sample_off, cam.orthographic, threads, filled=barycentrics)
 
 
 def _no_cull(state, nt):
