@@ -270,6 +270,53 @@ def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, 
         _add_light(MODEL_ANY, False, WHOLE_BITS, True, block_pw, nb, normalized, R)
 
 
+@njit(cache=True, nogil=True)
+def _background_run(rgb, depth, j, a, b, bg0, bg1, bg2, want_depth):
+    """Pixels a … b−1 of row j: the background colour, and depth +inf where it is wanted.
+
+    This and ``_gather_direct`` are functions of their own, not inlined: inside the shading
+    kernel their loops had to reload their arrays' addresses from the stack at every pixel. A
+    grey background (the usual black among them) is one value over the row's floats."""
+    if b <= a:
+        return
+    ua = np.uint64(a)
+    ub = np.uint64(b)
+    row = rgb[j]
+    if bg0 == bg1 and bg1 == bg2:
+        flat = row.reshape(-1)
+        for f in range(ua * np.uint64(3), ub * np.uint64(3)):
+            flat[f] = bg0
+    else:
+        for i in range(ua, ub):
+            row[i, 0] = bg0; row[i, 1] = bg1; row[i, 2] = bg2
+    if want_depth:
+        drow = depth[j]
+        for i in range(ua, ub):
+            drow[i] = np.inf
+
+
+@njit(cache=True, nogil=True)
+def _gather_direct(g_tri, j, lo, hi, pix, PI, TRI, rgb, depth, bg0, bg1, bg2, want_depth):
+    """One sample a pixel: row j's pixels lo … hi that hit into pix, PI, TRI (returns how many);
+    those that miss get the background (and depth +inf where wanted)."""
+    n = np.uint64(0)
+    row = g_tri[j]
+    out = rgb[j]
+    drow = depth[j]
+    for i in range(np.uint64(lo), np.uint64(hi + 1)):
+        t = row[i, 0]
+        if t >= 0:
+            pix[n] = i
+            PI[n] = i
+            TRI[n] = t
+            n += np.uint64(1)
+        else:
+            out[i, 0] = bg0; out[i, 1] = bg1; out[i, 2] = bg2
+            if want_depth:
+                drow[i] = np.inf
+    return np.int64(n)
+
+
 # The numpy error model: a division by zero gives inf or nan (as IEEE arithmetic does) instead of
 # a check and a raise at every division, which would keep the loops off SIMD lanes; the
 # formulas guard their divisions themselves.
@@ -302,9 +349,11 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
             want_aovs = True
     want_depth = want[7]
     # The row's samples that hit: where they are (i·S + s), their pixel and triangle.
-    pix = np.empty(n_max, dtype=np.int64)
-    PI = np.empty(n_max, dtype=np.int64)
-    TRI = np.empty(n_max, dtype=np.int64)
+    # Unsigned, as are the loop indices of a run (ku, eu): numba wraps a negative signed index
+    # around, and that select at every access kept the run loops off SIMD lanes.
+    pix = np.empty(n_max, dtype=np.uint64)
+    PI = np.empty(n_max, dtype=np.uint64)
+    TRI = np.empty(n_max, dtype=np.uint64)
     R = np.empty((ROWS, BLOCK))   # a block of them, structure of arrays
     acc = np.zeros((W, 21))
     hits = np.zeros(W, dtype=np.int64)
@@ -313,28 +362,26 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     MB = np.empty(BLOCK, dtype=np.int64)  # the block's materials
     # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
     bg0 = np.float32(background[0]); bg1 = np.float32(background[1]); bg2 = np.float32(background[2])
+    # A row that no sample hits: S misses' background, averaged.
+    bgs0 = np.float32((S * background[0]) * inv_s)
+    bgs1 = np.float32((S * background[1]) * inv_s)
+    bgs2 = np.float32((S * background[2]) * inv_s)
     filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
     coef = np.zeros((S, 6))  # a run's triangle's ``row_coefficients`` at each sample height
     ox0 = sample_off[0, 0]; oy0 = sample_off[0, 1]
     # One sample a pixel and no AOVs: each pixel is written once, where its sample is known to
     # hit or miss, without the per-pixel sums (``direct``).
     direct = S == 1 and not want_aovs
+    # The camera as tuples: in the loops their components are values, not loads (a load under a
+    # branch the compiler turns into a select becomes a masked gather on SIMD lanes).
+    eye_t = (eye[0], eye[1], eye[2])
+    fwd_t = (fwd[0], fwd[1], fwd[2])
     for j in range(j0, j1):
         n = 0
         lo = max(span[j, 0], 0)
         hi = min(span[j, 1], W - 1)
         if direct:
-            for i in range(lo, hi + 1):
-                t = g_tri[j, i, 0]
-                if t >= 0:
-                    pix[n] = i
-                    PI[n] = i
-                    TRI[n] = t
-                    n += 1
-                else:
-                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
-                    if want_depth:
-                        depth[j, i] = np.inf
+            n = _gather_direct(g_tri, j, lo, hi, pix, PI, TRI, rgb, depth, bg0, bg1, bg2, want_depth)
         else:
             for i in range(W):
                 hits[i] = 0
@@ -348,11 +395,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                         hits[i] += 1
                         n += 1
         if n == 0:
-            for i in range(W):
-                for d in range(3):
-                    rgb[j, i, d] = (S * background[d]) * inv_s
-                if want_depth:
-                    depth[j, i] = np.inf
+            _background_run(rgb, depth, j, 0, W, bgs0, bgs1, bgs2, want_depth)
             if want_aovs:
                 for c in range(7):
                     if want[c]:
@@ -364,15 +407,8 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
         if not want_aovs:
             if direct:
                 # The background outside the span (inside it, the misses have it already).
-                for i in range(lo):
-                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
-                for i in range(hi + 1, W):
-                    rgb[j, i, 0] = bg0; rgb[j, i, 1] = bg1; rgb[j, i, 2] = bg2
-                if want_depth:
-                    for i in range(lo):
-                        depth[j, i] = np.inf
-                    for i in range(hi + 1, W):
-                        depth[j, i] = np.inf
+                _background_run(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth)
+                _background_run(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth)
             else:
                 for i in range(W):
                     acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0
@@ -389,9 +425,10 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                 e = k + 1
                 while e < nb and TRI[k0 + e] == t:
                     e += 1
+                ku = np.uint64(k); eu = np.uint64(e); k0u = np.uint64(k0)
                 if known or clipped[t] != 0:
-                    for q in range(k, e):
-                        i = PI[k0 + q]
+                    for q in range(ku, eu):
+                        i = PI[k0u + q]
                         s = pix[k0 + q] - i * S
                         R[R_L, q] = g_b1[j, i, s]
                         R[R_L + 1, q] = g_b2[j, i, s]
@@ -400,17 +437,17 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                     if S == 1:
                         u1, du1, u2, du2, kk, dk = row_coefficients(qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2,
                                                                     inv_area, j + oy0, ortho)
-                        for q in range(k, e):
-                            b1, b2 = barycentrics_at(PI[k0 + q] + ox0, u1, du1, u2, du2, kk, dk)
+                        for q in range(ku, eu):
+                            b1, b2 = barycentrics_at(PI[k0u + q] + ox0, u1, du1, u2, du2, kk, dk)
                             R[R_L, q] = b1
                             R[R_L + 1, q] = b2
                     else:
                         for s in range(S):
                             store_row_coefficients(coef, s, qx0, qy0, qx1, qy1, qx2, qy2, w0, w1, w2, inv_area,
                                                    j + sample_off[s, 1], ortho)
-                        for q in range(k, e):
-                            i = PI[k0 + q]
-                            s = pix[k0 + q] - i * S
+                        for q in range(ku, eu):
+                            i = PI[k0u + q]
+                            s = pix[k0u + q] - i * S
                             b1, b2 = stored_barycentrics_at(i + sample_off[s, 0], coef, s)
                             R[R_L, q] = b1
                             R[R_L + 1, q] = b2
@@ -422,7 +459,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                 nb0 = N[b, 0]; nb1 = N[b, 1]; nb2 = N[b, 2]
                 nc0 = N[c, 0]; nc1 = N[c, 1]; nc2 = N[c, 2]
                 g0 = NG[t, 0]; g1 = NG[t, 1]; g2 = NG[t, 2]
-                for q in range(k, e):
+                for q in range(ku, eu):
                     b1 = R[R_L, q]
                     b2 = R[R_L + 1, q]
                     b0 = 1.0 - b1 - b2
@@ -438,7 +475,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                 n0, n1, n2, v0, v1, v2, sgn, dist = phong_orient_ray(R[R_X, k], R[R_X + 1, k], R[R_X + 2, k],
                                                                      R[R_N, k], R[R_N + 1, k], R[R_N + 2, k],
                                                                      R[R_V, k], R[R_V + 1, k], R[R_V + 2, k],
-                                                                     eye, fwd, ortho)
+                                                                     eye_t, fwd_t, ortho)
                 R[R_N, k] = n0; R[R_N + 1, k] = n1; R[R_N + 2, k] = n2
                 R[R_V, k] = v0; R[R_V + 1, k] = v1; R[R_V + 2, k] = v2
                 R[R_D, k] = dist
@@ -475,6 +512,14 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                     i = PI[k0 + k]
                     for c in range(12):
                         acc[i, c] += R[R_T + c, k]
+            elif S == 1 and pix[k0 + nb - 1] - pix[k0] == nb - 1:
+                # The block's pixels side by side (the common case): stores the compiler can
+                # put on SIMD lanes.
+                run_rgb = rgb[j, pix[k0]:]
+                for k in range(np.uint64(nb)):
+                    run_rgb[k, 0] = saturate(R[R_T, k] + R[R_T + 3, k] + R[R_T + 6, k])
+                    run_rgb[k, 1] = saturate(R[R_T + 1, k] + R[R_T + 4, k] + R[R_T + 7, k])
+                    run_rgb[k, 2] = saturate(R[R_T + 2, k] + R[R_T + 5, k] + R[R_T + 8, k])
             elif S == 1:
                 for k in range(nb):
                     i = pix[k0 + k]
