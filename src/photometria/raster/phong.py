@@ -350,7 +350,8 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     want_depth = want[7]
     # The row's samples that hit: where they are (i·S + s), their pixel and triangle.
     # Unsigned, as are the loop indices of a run (ku, eu): numba wraps a negative signed index
-    # around, and that select at every access kept the run loops off SIMD lanes.
+    # around, and that select at every access kept the run loops off SIMD lanes
+    # (docs/renderers/raster.md, "Speed").
     pix = np.empty(n_max, dtype=np.uint64)
     PI = np.empty(n_max, dtype=np.uint64)
     TRI = np.empty(n_max, dtype=np.uint64)

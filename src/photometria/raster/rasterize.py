@@ -352,25 +352,30 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
             if wide and piece < 0:
                 # A run of pixels at a time: first the edge functions and the depth key of every
                 # pixel (one loop on SIMD lanes, into ``run``), then the depth test and the
-                # writes. The same numbers as the loop below.
+                # writes. The same numbers as the loop below. The indices are unsigned: numba
+                # wraps a negative signed index around, and that select at every access kept
+                # the test off SIMD lanes (docs/renderers/raster.md, "Speed").
+                uj = np.uint64(j)
+                us = np.uint64(s)
                 for r0 in range(ia, ib + 1, RUN):
                     m = min(RUN, ib + 1 - r0)
-                    for q in range(m):
+                    for q in range(np.uint64(m)):
                         l0, l1, l2 = edge_weights((r0 + q) + ox, x0, x1, x2, c0, c1, c2, inv_area)
                         outside = (l0 < 0.0) | (l1 < 0.0) | (l2 < 0.0)
                         key = depth_key(l0, l1, l2, w0, w1, w2, z0, z1, z2, ortho)
                         run[q] = -np.inf if outside else key
-                    for q in range(m):
+                    ur0 = np.uint64(r0)
+                    for q in range(np.uint64(m)):
                         key = run[q]
-                        i = r0 + q
-                        if key <= g_key[j, i, s]:
+                        i = ur0 + q
+                        if key <= g_key[uj, i, us]:
                             continue
-                        g_key[j, i, s] = key
-                        g_tri[j, i, s] = t
+                        g_key[uj, i, us] = key
+                        g_tri[uj, i, us] = t
                         if write_b:
                             b1, b2 = stored_barycentrics_at(i + ox, coef, 0)
-                            g_b1[j, i, s] = b1
-                            g_b2[j, i, s] = b2
+                            g_b1[uj, i, us] = b1
+                            g_b2[uj, i, us] = b2
                 continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
                       piece_b, g_tri, g_b1, g_b2, g_key, write_b, coef)
@@ -387,15 +392,18 @@ def _span_box(span, i_lo, i_hi, j_lo, j_hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _clear_band(band, H, W, g_tri, g_key, span):
+def _clear_band(band, H, W, S, flat_tri, flat_key, span):
     """Band ``band``'s rows emptied: the pixels of the span the last frame drew in (``span``: the
-    rest of each row still holds nothing), and the spans reset."""
+    rest of each row still holds nothing), and the spans reset. ``flat_tri``, ``flat_key``: the
+    z-buffer's arrays as one row each (sample s of pixel i of row j at (j·W + i)·S + s), so
+    that a row's span is one range, cleared on SIMD lanes."""
     for j in range(band * BAND, min(H, band * BAND + BAND)):
         lo = max(span[j, 0], 0)
         hi = min(span[j, 1], W - 1)
         if lo <= hi:
-            g_tri[j, lo:hi + 1, :] = -1
-            g_key[j, lo:hi + 1, :] = -np.inf
+            for f in range(np.uint64((j * W + lo) * S), np.uint64((j * W + hi + 1) * S)):
+                flat_tri[f] = -1
+                flat_key[f] = -np.inf
         span[j, 0] = W
         span[j, 1] = -1
 
@@ -412,7 +420,9 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
     piece_tri, piece_x, piece_y, piece_w, piece_z = pieces.tri, pieces.x, pieces.y, pieces.w, pieces.z
     piece_b, piece_box = pieces.bary, pieces.box
     g_tri, g_b1, g_b2, g_key, span = zb.tri, zb.b1, zb.b2, zb.key, zb.span
-    H, W = g_tri.shape[0], g_tri.shape[1]
+    H, W, S = g_tri.shape
+    flat_tri = g_tri.reshape(-1)
+    flat_key = g_key.reshape(-1)
     n_bands = (H + BAND - 1) // BAND
     n_tris = F.shape[0]
     run = np.empty(RUN)
@@ -433,7 +443,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
             if mine[band] == 0:
                 continue
             if mine[band] == 1:
-                _clear_band(band, H, W, g_tri, g_key, span)
+                _clear_band(band, H, W, S, flat_tri, flat_key, span)
                 mine[band] = 2
             a = F[t, 0]
             b = F[t, 1]
@@ -459,7 +469,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
             if mine[band] == 0:
                 continue
             if mine[band] == 1:
-                _clear_band(band, H, W, g_tri, g_key, span)
+                _clear_band(band, H, W, S, flat_tri, flat_key, span)
                 mine[band] = 2
             ja = max(j0, band * BAND)
             jb = min(j1, band * BAND + BAND - 1)
@@ -470,7 +480,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
                   sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
     for band in range(chunk, n_bands, n_chunks):
         if mine[band] == 1:
-            _clear_band(band, H, W, g_tri, g_key, span)
+            _clear_band(band, H, W, S, flat_tri, flat_key, span)
 
 
 def _scratch(state, name, shape, dtype):
