@@ -356,9 +356,13 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     PI = np.empty(n_max, dtype=np.uint64)
     TRI = np.empty(n_max, dtype=np.uint64)
     R = np.empty((ROWS, BLOCK))   # a block of them, structure of arrays
-    acc = np.zeros((W, 21))
-    hits = np.zeros(W, dtype=np.int64)
-    dsum = np.zeros(W)
+    # One sample a pixel and no AOVs: each pixel is written once, where its sample is known to
+    # hit or miss, without the per-pixel sums (``direct``; their arrays are then placeholders).
+    direct = S == 1 and not want_aovs
+    sums = 1 if direct else W
+    acc = np.zeros((sums, 21))
+    hits = np.zeros(sums, dtype=np.int64)
+    dsum = np.zeros(sums)
     m_model, m_whole, m_num = material_table(materials, ca, normalized)
     MB = np.empty(BLOCK, dtype=np.int64)  # the block's materials
     # The background as one sample that misses makes it (S == 1: miss · background, miss = 1).
@@ -370,9 +374,6 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     filled = -1  # the material whose numbers fill R's material rows in every column (−1: none)
     coef = np.zeros((S, 6))  # a run's triangle's ``row_coefficients`` at each sample height
     ox0 = sample_off[0, 0]; oy0 = sample_off[0, 1]
-    # One sample a pixel and no AOVs: each pixel is written once, where its sample is known to
-    # hit or miss, without the per-pixel sums (``direct``).
-    direct = S == 1 and not want_aovs
     # The camera as tuples: in the loops their components are values, not loads (a load under a
     # branch the compiler turns into a select becomes a masked gather on SIMD lanes).
     eye_t = (eye[0], eye[1], eye[2])

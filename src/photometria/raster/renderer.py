@@ -19,10 +19,13 @@ from .resolve import AOV_CHANNELS
 # The AOVs the raster renderer can compute (docs/aovs.md): AOV_CHANNELS, then depth.
 RASTER_AOVS = AOV_CHANNELS + ("depth",)
 
-# Rows per chunk of the shading pass aim at this many samples: a chunk's rows of samples stay in
-# the caches between its shadow rays and its shading, and there are enough chunks to keep every
-# thread busy.
+# Rows per chunk of the shading pass aim at this many samples at least: a chunk's rows of samples
+# stay in the caches between its shadow rays and its shading, and there are enough chunks to keep
+# every thread busy. Larger frames are cut into CHUNKS_PER_THREAD chunks a thread: each chunk
+# is a Python call of a numba kernel (about 10 µs to dispatch), and a 1080p frame in chunks of
+# 2^15 samples spent 3% of its time on them.
 CHUNK_SAMPLES = 1 << 15
+CHUNKS_PER_THREAD = 8
 
 
 def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), state=None):
@@ -90,7 +93,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         occ = ray_scene.embree().occluders() if handle else None
     else:
         vis, trace, commit = np.ones((1, 1, 1), dtype=np.uint8), np.zeros(max(L, 1), dtype=np.bool_), None
-    rows = max(1, min(H, CHUNK_SAMPLES // max(W * S, 1)))
+    rows = max(1, min(H, max(CHUNK_SAMPLES // max(W * S, 1), -(-H // (CHUNKS_PER_THREAD * threads)))))
     n_chunks = (H + rows - 1) // rows
 
     # The Phong rows work out their samples' barycentrics as they shade (barycentrics.py); every
