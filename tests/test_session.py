@@ -7,6 +7,7 @@ of the value), for every light type, model, reflection and shading mode; and its
 quantities are checked against the closed forms of Lambert's laws on a plane.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -332,6 +333,38 @@ def test_a_dropped_frames_memory_is_lent_to_the_next_frame(monkeypatch):
     again = r.render()
     assert again.rgb.ctypes.data == address
     np.testing.assert_array_equal(again.rgb, pm.Renderer(r.scene).render().rgb)
+
+
+@pytest.mark.parametrize("background", [(0.0, 0.0, 0.0), (0.25, 0.25, 0.25), (0.1, 0.2, 0.3)])
+def test_a_frame_larger_than_the_caches_equals_the_same_frame_summed_per_pixel(background):
+    # At 1920×1080 the Phong rows write each pixel once, the background and depth with streaming
+    # stores where it is grey (raster/streaming.py); with an AOV asked for they sum per pixel
+    # and store plainly. Both must give the same numbers.
+    from photometria.raster.streaming import STREAM_BYTES
+    scene = plane_scene([POINT, SUN], shadows=False)
+    scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, width=1920, height=1080,
+                                                                  background=background))
+    assert 1920 * 1080 * 3 * 4 >= STREAM_BYTES
+    r = pm.Renderer(scene)
+    direct = r.render(aovs=["depth"])
+    summed = r.render(aovs=["depth", "normal"])
+    depth = direct.aovs["depth"]
+    miss = ~np.isfinite(depth)
+    assert 0.05 < miss.mean() < 0.95
+    np.testing.assert_array_equal(direct.rgb, summed.rgb)
+    np.testing.assert_array_equal(depth, summed.aovs["depth"])
+    np.testing.assert_array_equal(direct.rgb[miss], np.broadcast_to(np.float32(background), (int(miss.sum()), 3)))
+    assert np.all(np.isposinf(depth[miss]))
+
+
+@pytest.mark.parametrize("a, b", [(0, 64), (3, 1000), (5, 12), (7, 7), (1, 9)])
+def test_stream_fill_writes_exactly_its_range(a, b):
+    from photometria.raster.streaming import stream_fill
+    got = np.arange(1024, dtype=np.float32)
+    want = got.copy()
+    want[a:b] = 2.5
+    stream_fill(got, a, b, 2.5)
+    np.testing.assert_array_equal(got, want)
 
 
 # ---------------------------------------------------------------------------------------------
