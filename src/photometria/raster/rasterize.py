@@ -252,6 +252,29 @@ def _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area):
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _edge_line(xa, ya, xb, yb, inv_area, err):
+    """A wide triangle's edge a→b as ``_edge_span`` narrows its rows, worked out once for all of
+    them: (kind, dx/dy). The edge crosses row py at x = xa + (py − ya)·dx/dy; l ≥ 0 right of
+    it where kind is 1, left of it where −1; kind 0 where the crossing is not certain to a
+    quarter pixel (``err``: ``_row_range``'s rounding bound, the largest over the triangle's
+    rows), and the edge narrows no row."""
+    slope = (ya - yb) * inv_area
+    if not (abs(slope) * 0.25 > err):
+        return 0, 0.0
+    return (1 if slope > 0.0 else -1), (xb - xa) / (yb - ya)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _narrow(kind, dxdy, xa, ya, py, lo, hi):
+    """[lo, hi] narrowed by the ``_edge_line`` from (xa, ya) at row py, with a pixel to spare."""
+    if kind > 0:
+        return max(lo, xa + (py - ya) * dxdy - 1.0), hi
+    if kind < 0:
+        return lo, min(hi, xa + (py - ya) * dxdy + 1.0)
+    return lo, hi
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
               g_tri, g_b1, g_b2, g_key, write_b, coef):
     """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
@@ -282,9 +305,9 @@ def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, ortho, fill_coef, coef):
-    """A triangle's row j at sample offset (ox, oy), as ``_draw`` and ``_draw_wide`` begin it:
-    (covered, ia, ib, c0, c1, c2), c_k = y_k − py, the pixels ia … ib to test (a wide triangle's
-    narrowed by ``_row_range``; covered False where none can be), and where ``fill_coef`` the
+    """A triangle's row j at sample offset (ox, oy), as ``_draw`` begins it: (covered, ia, ib,
+    c0, c1, c2), c_k = y_k − py, the pixels ia … ib to test (a wide clipped piece's narrowed by
+    ``_row_range``; covered False where none can be), and where ``fill_coef`` the
     row's barycentric coefficients into coef[0] (``barycentrics.row_coefficients``)."""
     py = j + oy
     c0 = y0 - py
@@ -329,7 +352,9 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
                sample_off, g_tri, g_b1, g_b2, g_key, span, run, write_b, coef):
     """``_draw`` for a triangle at least SPAN_WIDTH pixels wide (not a clipped piece: ``piece`` −1):
     the same tests and numbers, a run of a row's pixels at a time on SIMD lanes; ``span[j]``
-    grows to hold the pixels of row j it tests; ``run`` (RUN,): scratch. (A function of its own,
+    grows to hold the pixels of row j it tests; ``run`` (RUN,): scratch. Its rows are narrowed
+    as ``_row_range`` narrows them, from each edge's line worked out once (``_edge_line``):
+    three divisions a row had been a quarter of the rasterizer's time. (A function of its own,
     so that ``_draw``, called for each of a million small triangles, stays as lean as it was.)"""
     area = triangle_area(x0, y0, x1, y1, x2, y2)
     if area == 0.0:
@@ -337,13 +362,37 @@ def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i
     inv_area = 1.0 / area
     S = sample_off.shape[0]
     wide = i_hi - i_lo + 1 >= SPAN_WIDTH
+    ax = abs(x0) + abs(x1) + abs(x2) + 1.0
     for s in range(S):
         ox = sample_off[s, 0]
         oy = sample_off[s, 1]
+        # The edges' crossings of the rows, as lines in py (``_edge_line``), instead of three
+        # divisions a row; ``err`` bounds ``_row_range``'s over all the triangle's rows.
+        pa = j_lo + oy
+        pb = j_hi + oy
+        cy = (max(abs(y0 - pa), abs(y0 - pb)) + max(abs(y1 - pa), abs(y1 - pb))
+              + max(abs(y2 - pa), abs(y2 - pb)) + 1.0)
+        err = 1e-15 * ax * cy * abs(inv_area)
+        k0, d0 = _edge_line(x1, y1, x2, y2, inv_area, err)
+        k1, d1 = _edge_line(x2, y2, x0, y0, inv_area, err)
+        k2, d2 = _edge_line(x0, y0, x1, y1, inv_area, err)
         for j in range(j_lo, j_hi + 1):
-            covered, ia, ib, c0, c1, c2 = _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2,
-                                                     inv_area, ortho, write_b and piece < 0, coef)
-            if not covered:
+            py = j + oy
+            c0 = y0 - py
+            c1 = y1 - py
+            c2 = y2 - py
+            if write_b and piece < 0:
+                store_row_coefficients(coef, 0, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
+            lo = i_lo + ox
+            hi = i_hi + ox
+            lo, hi = _narrow(k0, d0, x1, y1, py, lo, hi)
+            lo, hi = _narrow(k1, d1, x2, y2, py, lo, hi)
+            lo, hi = _narrow(k2, d2, x0, y0, py, lo, hi)
+            if not (lo <= hi):
+                continue
+            ia = max(i_lo, int(math.floor(lo - ox)))
+            ib = min(i_hi, int(math.ceil(hi - ox)))
+            if ia > ib:
                 continue
             if ia < span[j, 0]:
                 span[j, 0] = ia
