@@ -14,6 +14,11 @@ For each case of ``scenes.CASES`` this script
    named),
 4. compares the two images (relative difference Σ|a−b| / Σb per pixel, over pixels both cover).
 
+Steps 2 and 3 (without the shadows column) are repeated ``--rounds`` times (3), back to back:
+the ratio reported is the median of the rounds' ratios, each of two medians taken seconds apart,
+since this machine's speed drifts by tens of percent over a minute; every round's ratio is
+printed too.
+
 Then it prints photometria's per-stage times for the first case (1M triangles, 1920×1080, Phong):
 ``render(progress=...)`` calls back after rasterize, shading points, shadows, shade and resolve;
 ``compile_scene`` and the ``RayScene`` (Embree) construction that ``render`` does before
@@ -294,6 +299,9 @@ def main(argv=None):
     ap.add_argument("--peer-python", help="interpreter with moderngl for the peer (default $PEER_PYTHON)")
     ap.add_argument("--repeats", type=int, default=5, help="timed renders/frames per case (median)")
     ap.add_argument("--warmup", type=int, default=1, help="untimed renders/frames first")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds of (photometria, peer) per case, back to back; the ratio is the median "
+                         "of the rounds' ratios")
     ap.add_argument("--case", type=int, action="append", metavar="K", help="only case K of scenes.CASES (repeatable)")
     ap.add_argument("--no-shadows-column", action="store_true", help="skip the shadows-on timing")
     ap.add_argument("--threads", type=int, default=None,
@@ -313,7 +321,8 @@ def main(argv=None):
     cases = args.case if args.case else list(range(len(scenes.CASES)))
     tmp = tempfile.mkdtemp(prefix="raster_vs_llvmpipe-")
     print(f"# photometria {pm.__version__}: {threads} thread(s) of {os.cpu_count()} cores | peer: {how} | "
-          f"LP_NUM_THREADS={lp_threads} | median of {args.repeats} after {args.warmup} warm-up | "
+          f"LP_NUM_THREADS={lp_threads} | median of {args.repeats} after {args.warmup} warm-up, "
+          f"{args.rounds} round(s) | "
           f"{'every frame held' if args.keep_frames else 'each frame dropped when the next is drawn'} | "
           f"load average {os.getloadavg()[0]:.1f}", flush=True)
 
@@ -326,9 +335,21 @@ def main(argv=None):
                 meshes[mesh_name] = scenes.build_mesh(mesh_name)
             mesh = meshes[mesh_name]
             scene = make_scene(mesh, w, h, shading, shadows=False)
-            sec, img, stages, secs = time_photometria(scene, args.repeats, args.warmup, args.keep_frames)
+            # Rounds of (photometria, peer), back to back: the machine's speed drifts over a
+            # minute, and a ratio of two timings taken seconds apart cancels most of it.
+            rounds = []
+            for _ in range(args.rounds):
+                sec, img, stages, secs = time_photometria(scene, args.repeats, args.warmup, args.keep_frames)
+                peer = run_peer(peer_python, k, args.repeats, args.warmup, tmp, lp_threads, meshes)
+                rounds.append((sec, secs, stages, peer))
+                if len(rounds) < args.rounds:
+                    del img
+            round_ratios = [r[0] * 1e3 / r[3]["ms"] for r in rounds]
+            secs = [x for r in rounds for x in r[1]]
+            stages = {n: statistics.median(r[2].get(n, 0.0) for r in rounds) for n in rounds[-1][2]}
             row = {"case": k, "mesh": mesh_name, "triangles": int(mesh[1].shape[0]), "width": w, "height": h,
-                   "shading": shading, "photometria_ms": sec * 1e3, "photometria_runs_ms": [s * 1e3 for s in secs],
+                   "shading": shading, "photometria_ms": statistics.median(r[0] for r in rounds) * 1e3,
+                   "photometria_runs_ms": [s * 1e3 for s in secs], "round_ratios": round_ratios,
                    "stages_ms": {n: v * 1e3 for n, v in stages.items()}}
             ours = img.rgb
             ours_cover = np.isfinite(img.aovs["depth"])
@@ -345,15 +366,16 @@ def main(argv=None):
                 row["shadows_max_abs_diff"] = float(diff.max())
                 row["shadows_pixels_changed"] = int((diff > 1e-6 * np.maximum(ours.sum(-1), 1e-6)).sum())
                 del img_sh
-            peer = run_peer(peer_python, k, args.repeats, args.warmup, tmp, lp_threads, meshes)
-            row["llvmpipe_ms"] = peer["ms"]
+            peer = rounds[-1][3]
+            row["llvmpipe_ms"] = statistics.median(r[3]["ms"] for r in rounds)
             row["peer_renderer"] = peer["renderer"]
-            row["ratio"] = row["photometria_ms"] / peer["ms"]
+            # The median of the rounds' ratios (each photometria's median over llvmpipe's).
+            row["ratio"] = statistics.median(round_ratios)
             # The fastest frame of each: on a machine shared with other jobs, the least disturbed.
-            row["llvmpipe_min_ms"] = peer.get("ms_min", peer["ms"])
+            row["llvmpipe_min_ms"] = min(r[3].get("ms_min", r[3]["ms"]) for r in rounds)
             row["ratio_min"] = min(row["photometria_runs_ms"]) / row["llvmpipe_min_ms"]
             if "photometria_shadows_ms" in row:
-                row["ratio_shadows"] = row["photometria_shadows_ms"] / peer["ms"]
+                row["ratio_shadows"] = row["photometria_shadows_ms"] / row["llvmpipe_ms"]
             med, p99, mx, n_both, n_one = compare(ours, peer["image"], ours_cover)
             row.update(rel_diff_median=med, rel_diff_p99=p99, rel_diff_max=mx, pixels_both=n_both,
                        pixels_one_only=n_one)
@@ -367,9 +389,9 @@ def main(argv=None):
                   if "photometria_shadows_ms" in row else "")
             print(f"case {k}: {mesh_name} {w}x{h} {shading}: photometria {row['photometria_ms']:8.1f} ms "
                   f"(min {min(row['photometria_runs_ms']):.0f}), "
-                  f"llvmpipe {peer['ms']:7.1f} ms (min {row['llvmpipe_min_ms']:.0f}), ratio {row['ratio']:.2f}x "
-                  f"(of the minima {row['ratio_min']:.2f}x){sh}; rel diff median {med:.1e}, "
-                  f"p99 {p99:.1e}", flush=True)
+                  f"llvmpipe {row['llvmpipe_ms']:7.1f} ms (min {row['llvmpipe_min_ms']:.0f}), ratio {row['ratio']:.2f}x "
+                  f"(of the minima {row['ratio_min']:.2f}x; rounds {', '.join(f'{x:.2f}' for x in round_ratios)})"
+                  f"{sh}; rel diff median {med:.1e}, p99 {p99:.1e}", flush=True)
             if k == 0:
                 breakdown = (row, mesh)
             del ours, peer

@@ -492,8 +492,14 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
             for k in range(nb):
                 MB[k] = tri_material[TRI[k0 + k]]
             block_model, block_pw, block_whole, filled = block_materials(MB, nb, m_model, m_whole, m_num, filled, R)
+            # The block's pixels side by side (the common case): stores on SIMD lanes.
+            side_by_side = PI[k0 + nb - 1] - PI[k0] == nb - 1
             if want_depth:
-                if direct:
+                if direct and side_by_side:
+                    run_depth = depth[j, PI[k0]:]
+                    for k in range(np.uint64(nb)):
+                        run_depth[k] = R[R_D, k]
+                elif direct:
                     for k in range(nb):
                         depth[j, PI[k0 + k]] = R[R_D, k]
                 else:
@@ -522,9 +528,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                     i = PI[k0 + k]
                     for c in range(12):
                         acc[i, c] += R[R_T + c, k]
-            elif S == 1 and pix[k0 + nb - 1] - pix[k0] == nb - 1:
-                # The block's pixels side by side (the common case): stores the compiler can
-                # put on SIMD lanes.
+            elif S == 1 and side_by_side:
                 run_rgb = rgb[j, pix[k0]:]
                 for k in range(np.uint64(nb)):
                     run_rgb[k, 0] = saturate(R[R_T, k] + R[R_T + 3, k] + R[R_T + 6, k])
