@@ -21,14 +21,18 @@ from numba import njit
 
 from ..shading.records import SHADING_FLAT, SHADING_PHONG
 from .outputs import saturate
+from .phong import _background_run
+from .streaming import STREAM_BYTES
 from .shade import gouraud_side, interpolate_corners, vertex_side
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
+def resolve_point_rows(j0, j1, gb, span, mesh, pts, view, out):
     """Rows j0 … j1−1 of ``out.rgb`` (and ``out.depth`` where wanted) as ``shade_resolve`` computes
     them for a frame whose samples all read shading points (no Phong sample lit in resolve, no
-    AOV but depth, no emitter): the bundles of raster/bundles.py."""
+    AOV but depth, no emitter): the bundles of raster/bundles.py. ``span`` (H, 2): no sample of
+    row j outside pixels span[j, 0] … span[j, 1] is hit; the pixels outside it get the
+    background as a pixel of misses would (``phong._background_run``)."""
     g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
     F, P, NG, tri_shading = mesh.faces, mesh.positions, mesh.face_normals, mesh.tri_shading
     sample_point, tri_point, vert_point = pts.sample_point, pts.tri_point, pts.vert_point
@@ -41,20 +45,35 @@ def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
     per_sample_points = sample_point.shape[0] == H and sample_point.shape[1] == W and sample_point.shape[2] == S
     vertex_views = VV.shape[0] == P.shape[0] and P.shape[0] > 1
     n_max = W * S
-    TRI = np.empty(n_max, dtype=np.int64)
-    PI = np.empty(n_max, dtype=np.int64)     # the sample's pixel column
-    SI = np.empty(n_max, dtype=np.int64)     # and its index within the pixel
+    # Unsigned, so that an index read from them needs no wraparound (docs/renderers/raster.md,
+    # "Speed").
+    TRI = np.empty(n_max, dtype=np.uint64)
+    PI = np.empty(n_max, dtype=np.uint64)     # the sample's pixel column
+    SI = np.empty(n_max, dtype=np.uint64)     # and its index within the pixel
     B1 = np.empty(n_max); B2 = np.empty(n_max)
-    QA = np.empty(n_max, dtype=np.int64); QB = np.empty(n_max, dtype=np.int64); QC = np.empty(n_max, dtype=np.int64)
+    QA = np.empty(n_max, dtype=np.uint64); QB = np.empty(n_max, dtype=np.uint64)
+    QC = np.empty(n_max, dtype=np.uint64)
     WA = np.empty(n_max); WB = np.empty(n_max); WC = np.empty(n_max)
     ONE = np.empty(n_max, dtype=np.bool_)  # the sample reads one point (flat, Phong), not three
     G = np.empty((9, n_max))  # ambient, diffuse, specular (RGB each) at each sample
     DIST = np.empty(n_max)
     acc = np.zeros((W, 4))  # per pixel: RGB, distance
     hits = np.zeros(W, dtype=np.int64)
+    # A pixel of S misses, as the loop at the end of a row writes it.
+    bg0 = saturate((0.0 + S * background[0]) * inv_s)
+    bg1 = saturate((0.0 + S * background[1]) * inv_s)
+    bg2 = saturate((0.0 + S * background[2]) * inv_s)
+    stream = rgb.size * 4 >= STREAM_BYTES
     for j in range(j0, j1):
         n = 0
-        for i in range(W):
+        lo = max(span[j, 0], 0)
+        hi = min(span[j, 1], W - 1)
+        if hi < lo:
+            _background_run(rgb, depth, j, 0, W, bg0, bg1, bg2, want_depth, stream)
+            continue
+        _background_run(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth, stream)
+        _background_run(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth, stream)
+        for i in range(lo, hi + 1):
             hits[i] = 0
             for s in range(S):
                 t = g_tri[j, i, s]
@@ -112,7 +131,7 @@ def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
                 d2 = x2 - eye[2]
                 DIST[k] = (d0 * fwd[0] + d1 * fwd[1] + d2 * fwd[2]) if ortho else math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         # The box filter, the samples of a pixel in their order.
-        for i in range(W):
+        for i in range(lo, hi + 1):
             acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0; acc[i, 3] = 0.0
         # Added as shade_resolve adds them, so that the pixels are the same to the last bit: a
         # Gouraud sample's interpolated terms one by one, a point's radiance as one sum.
@@ -128,7 +147,7 @@ def resolve_point_rows(j0, j1, gb, mesh, pts, view, out):
                     acc[i, d] += G[6 + d, k]
             if want_depth:
                 acc[i, 3] += DIST[k]
-        for i in range(W):
+        for i in range(lo, hi + 1):
             miss = S - hits[i]
             rgb[j, i, 0] = saturate((acc[i, 0] + miss * background[0]) * inv_s)
             rgb[j, i, 1] = saturate((acc[i, 1] + miss * background[1]) * inv_s)

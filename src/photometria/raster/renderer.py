@@ -128,7 +128,7 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
         if not needs_points:
             shade_phong_rows(j0, j1, gb, g.span, screen, mesh, lit, shadow, rview, out)
         elif only_points:
-            resolve_point_rows(j0, j1, gb, mesh, pts, rview, out)
+            resolve_point_rows(j0, j1, gb, g.span, mesh, pts, rview, out)
         else:
             shade_resolve(j0, j1, gb, mesh, lit, shadow, pts, rview, out)
 
