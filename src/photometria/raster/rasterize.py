@@ -217,51 +217,32 @@ SPAN_WIDTH = 8
 RUN = 64  # pixels of a wide triangle's row tested at a time
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _edge_span(xa, xb, ca, cb, inv_area, err, lo, hi):
-    """Narrow [lo, hi] (sample x positions) to where l = ((xa − px)·cb − (xb − px)·ca)·inv_area
-    may be ≥ 0, with one pixel to spare; unchanged where the bound is not certain to a quarter
-    pixel: ``err`` bounds the rounding of the l the samples are tested with (an edge about
-    parallel to the row, or coordinates whose rounding is too coarse, keep the whole row)."""
-    slope = (ca - cb) * inv_area
-    if not (abs(slope) * 0.25 > err):
-        return lo, hi
-    root = -((xa * cb - xb * ca) * inv_area) / slope
-    if slope > 0.0:
-        return max(lo, root - 1.0), hi
-    return lo, min(hi, root + 1.0)
-
-
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area):
-    """(covered, ia, ib): the pixels ia … ib of a wide triangle's row (pixels i_lo … i_hi, sample
-    offset ox; c = y − py per corner) that its edges may cover (``_edge_span``); covered False
-    where they certainly cover none."""
-    # l0 ≥ 0, l1 ≥ 0 and l2 = 1 − l0 − l1 ≥ 0, whose edge function is
-    # ((x0 − px)·c1 − (x1 − px)·c0)·inv_area; the rounding of any of them is far below 1e-15 of
-    # the products' sizes (a few float64 ulps).
-    err = 1e-15 * (abs(x0) + abs(x1) + abs(x2) + 1.0) * (abs(c0) + abs(c1) + abs(c2) + 1.0) * abs(inv_area)
-    lo = i_lo + ox
-    hi = i_hi + ox
-    lo, hi = _edge_span(x1, x2, c1, c2, inv_area, err, lo, hi)
-    lo, hi = _edge_span(x2, x0, c2, c0, inv_area, err, lo, hi)
-    lo, hi = _edge_span(x0, x1, c0, c1, inv_area, err, lo, hi)
-    if not (lo <= hi):
-        return False, i_lo, i_hi
-    return True, max(i_lo, int(math.floor(lo - ox))), min(i_hi, int(math.ceil(hi - ox)))
-
-
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _edge_line(xa, ya, xb, yb, inv_area, err):
-    """A wide triangle's edge a→b as ``_edge_span`` narrows its rows, worked out once for all of
-    them: (kind, dx/dy). The edge crosses row py at x = xa + (py − ya)·dx/dy; l ≥ 0 right of
-    it where kind is 1, left of it where −1; kind 0 where the crossing is not certain to a
-    quarter pixel (``err``: ``_row_range``'s rounding bound, the largest over the triangle's
-    rows), and the edge narrows no row."""
+    """The edge a→b of a wide triangle, worked out once for all its rows: (kind, dx/dy). The
+    edge crosses row py at x = xa + (py − ya)·dx/dy; its edge function l ≥ 0 right of that
+    where kind is 1, left of it where −1; kind 0 where the crossing is not certain to a quarter
+    pixel (``err``: the bound on the rounding of l, ``_edge_lines``), and the edge narrows no row."""
     slope = (ya - yb) * inv_area
     if not (abs(slope) * 0.25 > err):
         return 0, 0.0
     return (1 if slope > 0.0 else -1), (xb - xa) / (yb - ya)
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _edge_lines(x0, y0, x1, y1, x2, y2, inv_area, py_lo, py_hi):
+    """The ``_edge_line`` of each of l0 (edge 1→2), l1 (2→0) and l2 (0→1), for the rows at
+    sample heights py_lo … py_hi: three divisions a triangle, not three a row."""
+    # The rounding of l = ((xa − px)·cb − (xb − px)·ca)·inv_area, c = y − py, is far below 1e-15
+    # of the products' sizes (a few float64 ulps); |c| is largest at the first or last row.
+    ax = abs(x0) + abs(x1) + abs(x2) + 1.0
+    cy = (max(abs(y0 - py_lo), abs(y0 - py_hi)) + max(abs(y1 - py_lo), abs(y1 - py_hi))
+          + max(abs(y2 - py_lo), abs(y2 - py_hi)) + 1.0)
+    err = 1e-15 * ax * cy * abs(inv_area)
+    k0, d0 = _edge_line(x1, y1, x2, y2, inv_area, err)
+    k1, d1 = _edge_line(x2, y2, x0, y0, inv_area, err)
+    k2, d2 = _edge_line(x0, y0, x1, y1, inv_area, err)
+    return k0, d0, k1, d1, k2, d2
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -274,13 +255,31 @@ def _narrow(kind, dxdy, xa, ya, py, lo, hi):
     return lo, hi
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _row_span(i_lo, i_hi, ox, py, lines, x0, y0, x1, y1, x2, y2):
+    """(covered, ia, ib): the pixels ia … ib of the row at sample height py (of pixels i_lo … i_hi,
+    sample offset ox) that a wide triangle's edges, ``lines`` (``_edge_lines``), may cover;
+    covered False where they certainly cover none."""
+    k0, d0, k1, d1, k2, d2 = lines
+    lo = i_lo + ox
+    hi = i_hi + ox
+    lo, hi = _narrow(k0, d0, x1, y1, py, lo, hi)
+    lo, hi = _narrow(k1, d1, x2, y2, py, lo, hi)
+    lo, hi = _narrow(k2, d2, x0, y0, py, lo, hi)
+    if not (lo <= hi):
+        return False, i_lo, i_hi
+    ia = max(i_lo, int(math.floor(lo - ox)))
+    ib = min(i_hi, int(math.ceil(hi - ox)))
+    return ia <= ib, ia, ib
+
+
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho, piece_b,
               g_tri, g_b1, g_b2, g_key, write_b, coef):
     """Pixels ia … ib of row j, sample s, tested against triangle t (or clipped piece ``piece``)
     one by one: the edge functions and the depth test (``barycentrics.py``), and where a clipped
     piece wins, the barycentrics of its original triangle (a whole triangle's are worked out
-    when read). ``_draw`` and ``_draw_wide`` share it."""
+    when read, or where ``write_b`` from the row's coefficients in coef[0])."""
     for i in range(ia, ib + 1):
         l0, l1, l2 = edge_weights(i + ox, x0, x1, x2, c0, c1, c2, inv_area)
         if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
@@ -304,43 +303,44 @@ def _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, 
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, ortho, fill_coef, coef):
+def _row_start(j, ox, oy, i_lo, i_hi, wide, lines, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, ortho, fill_coef,
+               coef):
     """A triangle's row j at sample offset (ox, oy), as ``_draw`` begins it: (covered, ia, ib,
     c0, c1, c2), c_k = y_k − py, the pixels ia … ib to test (a wide clipped piece's narrowed by
-    ``_row_range``; covered False where none can be), and where ``fill_coef`` the
-    row's barycentric coefficients into coef[0] (``barycentrics.row_coefficients``)."""
+    ``_row_span``; covered False where none can be), and
+    where ``fill_coef`` the row's barycentric coefficients into coef[0]
+    (``barycentrics.row_coefficients``)."""
     py = j + oy
     c0 = y0 - py
     c1 = y1 - py
     c2 = y2 - py
     if fill_coef:
         store_row_coefficients(coef, 0, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
-    if wide:
-        covered, ia, ib = _row_range(i_lo, i_hi, ox, x0, x1, x2, c0, c1, c2, inv_area)
-        return covered, ia, ib, c0, c1, c2
-    return True, i_lo, i_hi, c0, c1, c2
+    if not wide:
+        return True, i_lo, i_hi, c0, c1, c2
+    covered, ia, ib = _row_span(i_lo, i_hi, ox, py, lines, x0, y0, x1, y1, x2, y2)
+    return covered, ia, ib, c0, c1, c2
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
-          sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef):
-    """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi].
+def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, inv_area, i_lo, i_hi, j_lo, j_hi, ortho,
+          piece_b, sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef):
+    """Z-buffer one screen triangle into the G-buffer over pixels [i_lo, i_hi] × [j_lo, j_hi];
+    ``inv_area``: 1/(twice its signed area), not 0 (``barycentrics.triangle_area``).
 
     Each sample is tested with the edge functions, whatever the order: a sample position's
     terms that do not change along a row are computed once per row (the same numbers), and a
-    wide triangle's row skips the pixels its edges certainly leave out (``_edge_span``)."""
-    area = triangle_area(x0, y0, x1, y1, x2, y2)
-    if area == 0.0:
-        return
-    inv_area = 1.0 / area
+    wide clipped piece's row skips the pixels its edges certainly leave out (``_edge_lines``)."""
     S = sample_off.shape[0]
     wide = i_hi - i_lo + 1 >= SPAN_WIDTH
     for s in range(S):
         ox = sample_off[s, 0]
         oy = sample_off[s, 1]
+        lines = (_edge_lines(x0, y0, x1, y1, x2, y2, inv_area, j_lo + oy, j_hi + oy) if wide
+                 else (0, 0.0, 0, 0.0, 0, 0.0))
         for j in range(j_lo, j_hi + 1):
-            covered, ia, ib, c0, c1, c2 = _row_start(j, ox, oy, i_lo, i_hi, wide, x0, y0, x1, y1, x2, y2, w0, w1, w2,
-                                                     inv_area, ortho, write_b and piece < 0, coef)
+            covered, ia, ib, c0, c1, c2 = _row_start(j, ox, oy, i_lo, i_hi, wide, lines, x0, y0, x1, y1, x2, y2,
+                                                     w0, w1, w2, inv_area, ortho, write_b and piece < 0, coef)
             if not covered:
                 continue
             _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
@@ -348,86 +348,57 @@ def _draw(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, 
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _draw_wide(t, piece, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, i_lo, i_hi, j_lo, j_hi, ortho, piece_b,
+def _draw_wide(t, x0, y0, x1, y1, x2, y2, w0, w1, w2, z0, z1, z2, inv_area, i_lo, i_hi, j_lo, j_hi, ortho,
                sample_off, g_tri, g_b1, g_b2, g_key, span, run, write_b, coef):
-    """``_draw`` for a triangle at least SPAN_WIDTH pixels wide (not a clipped piece: ``piece`` −1):
-    the same tests and numbers, a run of a row's pixels at a time on SIMD lanes; ``span[j]``
-    grows to hold the pixels of row j it tests; ``run`` (RUN,): scratch. Its rows are narrowed
-    as ``_row_range`` narrows them, from each edge's line worked out once (``_edge_line``):
-    three divisions a row had been a quarter of the rasterizer's time. (A function of its own,
-    so that ``_draw``, called for each of a million small triangles, stays as lean as it was.)"""
-    area = triangle_area(x0, y0, x1, y1, x2, y2)
-    if area == 0.0:
-        return
-    inv_area = 1.0 / area
+    """``_draw`` for a whole triangle at least SPAN_WIDTH pixels wide: the same tests and numbers,
+    a run of a row's pixels at a time on SIMD lanes; ``span[j]`` grows to hold the pixels of row
+    j it tests; ``run`` (RUN,): scratch. (A function of its own, so that ``_draw``, called for
+    each of a million small triangles, stays as lean as it was.)"""
     S = sample_off.shape[0]
-    wide = i_hi - i_lo + 1 >= SPAN_WIDTH
-    ax = abs(x0) + abs(x1) + abs(x2) + 1.0
     for s in range(S):
         ox = sample_off[s, 0]
         oy = sample_off[s, 1]
-        # The edges' crossings of the rows, as lines in py (``_edge_line``), instead of three
-        # divisions a row; ``err`` bounds ``_row_range``'s over all the triangle's rows.
-        pa = j_lo + oy
-        pb = j_hi + oy
-        cy = (max(abs(y0 - pa), abs(y0 - pb)) + max(abs(y1 - pa), abs(y1 - pb))
-              + max(abs(y2 - pa), abs(y2 - pb)) + 1.0)
-        err = 1e-15 * ax * cy * abs(inv_area)
-        k0, d0 = _edge_line(x1, y1, x2, y2, inv_area, err)
-        k1, d1 = _edge_line(x2, y2, x0, y0, inv_area, err)
-        k2, d2 = _edge_line(x0, y0, x1, y1, inv_area, err)
+        lines = _edge_lines(x0, y0, x1, y1, x2, y2, inv_area, j_lo + oy, j_hi + oy)
+        # The indices are unsigned: numba wraps a negative signed index around, and that select
+        # at every access kept the depth test off SIMD lanes (docs/renderers/raster.md, "Speed").
+        us = np.uint64(s)
         for j in range(j_lo, j_hi + 1):
             py = j + oy
+            covered, ia, ib = _row_span(i_lo, i_hi, ox, py, lines, x0, y0, x1, y1, x2, y2)
+            if not covered:
+                continue
             c0 = y0 - py
             c1 = y1 - py
             c2 = y2 - py
-            if write_b and piece < 0:
+            if write_b:
                 store_row_coefficients(coef, 0, x0, y0, x1, y1, x2, y2, w0, w1, w2, inv_area, py, ortho)
-            lo = i_lo + ox
-            hi = i_hi + ox
-            lo, hi = _narrow(k0, d0, x1, y1, py, lo, hi)
-            lo, hi = _narrow(k1, d1, x2, y2, py, lo, hi)
-            lo, hi = _narrow(k2, d2, x0, y0, py, lo, hi)
-            if not (lo <= hi):
-                continue
-            ia = max(i_lo, int(math.floor(lo - ox)))
-            ib = min(i_hi, int(math.ceil(hi - ox)))
-            if ia > ib:
-                continue
             if ia < span[j, 0]:
                 span[j, 0] = ia
             if ib > span[j, 1]:
                 span[j, 1] = ib
-            if wide and piece < 0:
-                # A run of pixels at a time: first the edge functions and the depth key of every
-                # pixel (one loop on SIMD lanes, into ``run``), then the depth test and the
-                # writes. The same numbers as the loop below. The indices are unsigned: numba
-                # wraps a negative signed index around, and that select at every access kept
-                # the test off SIMD lanes (docs/renderers/raster.md, "Speed").
-                uj = np.uint64(j)
-                us = np.uint64(s)
-                for r0 in range(ia, ib + 1, RUN):
-                    m = min(RUN, ib + 1 - r0)
-                    for q in range(np.uint64(m)):
-                        l0, l1, l2 = edge_weights((r0 + q) + ox, x0, x1, x2, c0, c1, c2, inv_area)
-                        outside = (l0 < 0.0) | (l1 < 0.0) | (l2 < 0.0)
-                        key = depth_key(l0, l1, l2, w0, w1, w2, z0, z1, z2, ortho)
-                        run[q] = -np.inf if outside else key
-                    ur0 = np.uint64(r0)
-                    for q in range(np.uint64(m)):
-                        key = run[q]
-                        i = ur0 + q
-                        if key <= g_key[uj, i, us]:
-                            continue
-                        g_key[uj, i, us] = key
-                        g_tri[uj, i, us] = t
-                        if write_b:
-                            b1, b2 = stored_barycentrics_at(i + ox, coef, 0)
-                            g_b1[uj, i, us] = b1
-                            g_b2[uj, i, us] = b2
-                continue
-            _scan_row(t, piece, j, s, ia, ib, ox, x0, x1, x2, c0, c1, c2, inv_area, w0, w1, w2, z0, z1, z2, ortho,
-                      piece_b, g_tri, g_b1, g_b2, g_key, write_b, coef)
+            # A run of pixels at a time: first the edge functions and the depth key of every pixel
+            # (one loop on SIMD lanes, into ``run``), then the depth test and the writes: the
+            # numbers of ``_scan_row``.
+            uj = np.uint64(j)
+            for r0 in range(ia, ib + 1, RUN):
+                m = min(RUN, ib + 1 - r0)
+                for q in range(np.uint64(m)):
+                    l0, l1, l2 = edge_weights((r0 + q) + ox, x0, x1, x2, c0, c1, c2, inv_area)
+                    outside = (l0 < 0.0) | (l1 < 0.0) | (l2 < 0.0)
+                    key = depth_key(l0, l1, l2, w0, w1, w2, z0, z1, z2, ortho)
+                    run[q] = -np.inf if outside else key
+                ur0 = np.uint64(r0)
+                for q in range(np.uint64(m)):
+                    key = run[q]
+                    i = ur0 + q
+                    if key <= g_key[uj, i, us]:
+                        continue
+                    g_key[uj, i, us] = key
+                    g_tri[uj, i, us] = t
+                    if write_b:
+                        b1, b2 = stored_barycentrics_at(i + ox, coef, 0)
+                        g_b1[uj, i, us] = b1
+                        g_b2[uj, i, us] = b2
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -466,6 +437,7 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
     A band is cleared when the first triangle reaches it (those left untouched, at the end), so
     that its rows are still in the caches when the triangles next to it in the mesh draw there."""
     F, sx, sy, zc, vw, box = tris.faces, tris.sx, tris.sy, tris.zc, tris.w, tris.box
+    inv_area = tris.inv_area
     piece_tri, piece_x, piece_y, piece_w, piece_z = pieces.tri, pieces.x, pieces.y, pieces.w, pieces.z
     piece_b, piece_box = pieces.bary, pieces.box
     g_tri, g_b1, g_b2, g_key, span = zb.tri, zb.b1, zb.b2, zb.key, zb.span
@@ -501,16 +473,20 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
             ja = max(j0, band * BAND)
             jb = min(j1, band * BAND + BAND - 1)
             if box[t, 1] - i0 + 1 >= SPAN_WIDTH:
-                _draw_wide(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
-                           i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, span, run,
-                           write_b, coef)
+                _draw_wide(t, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c], inv_area[t],
+                           i0, box[t, 1], ja, jb, ortho, sample_off, g_tri, g_b1, g_b2, g_key, span, run, write_b,
+                           coef)
             else:
                 _span_box(span, i0, box[t, 1], ja, jb)
                 _draw(t, no_piece, sx[a], sy[a], sx[b], sy[b], sx[c], sy[c], w0, w1, w2, zc[a], zc[b], zc[c],
-                      i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
+                      inv_area[t], i0, box[t, 1], ja, jb, ortho, piece_b, sample_off, g_tri, g_b1, g_b2, g_key,
+                      write_b, coef)
     for q in range(piece_tri.shape[0]):
         i0 = piece_box[q, 0]
         if i0 < 0:
+            continue
+        area = triangle_area(piece_x[q, 0], piece_y[q, 0], piece_x[q, 1], piece_y[q, 1], piece_x[q, 2], piece_y[q, 2])
+        if area == 0.0:
             continue
         j0 = piece_box[q, 2]
         j1 = piece_box[q, 3]
@@ -525,8 +501,8 @@ def raster_bands(chunk, n_chunks, tris, pieces, sample_off, ortho, zb, write_b):
             _span_box(span, i0, piece_box[q, 1], ja, jb)
             _draw(piece_tri[q], q, piece_x[q, 0], piece_y[q, 0], piece_x[q, 1], piece_y[q, 1],
                   piece_x[q, 2], piece_y[q, 2], piece_w[q, 0], piece_w[q, 1], piece_w[q, 2],
-                  piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], i0, piece_box[q, 1], ja, jb, ortho, piece_b,
-                  sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
+                  piece_z[q, 0], piece_z[q, 1], piece_z[q, 2], 1.0 / area, i0, piece_box[q, 1], ja, jb, ortho,
+                  piece_b, sample_off, g_tri, g_b1, g_b2, g_key, write_b, coef)
     for band in range(chunk, n_bands, n_chunks):
         if mine[band] == 1:
             _clear_band(band, H, W, S, flat_tri, flat_key, span)
