@@ -35,6 +35,8 @@ import time
 import numpy as np
 from numba import njit
 
+from .streaming import STREAM_BYTES, stream_fill
+
 MAP_BYTES = 1 << 22          # outputs of at least this many bytes are lent, filled ahead, or mapped
 MADV_HUGEPAGE = 14           # linux/mman.h
 MADV_POPULATE_WRITE = 23
@@ -59,6 +61,36 @@ def saturate(v):
     (docs/errors.md: no infinity in an output). NaN stays NaN. The raster kernels write every
     rgb value through this, so the image needs no full-frame scan afterwards."""
     return FLOAT32_MAX if v > FLOAT32_MAX else v
+
+
+
+@njit(cache=True, nogil=True)
+def fill_background(rgb, depth, j, a, b, bg0, bg1, bg2, want_depth):
+    """Pixels a … b−1 of row j of the frame buffers: the background colour (bg0, bg1, bg2, as
+    written), and depth +inf where ``want_depth``. A grey background (black among them) is one
+    value over the row's floats; in a frame larger than the caches it and the depth go out as
+    streaming stores (``streaming.py``)."""
+    if b <= a:
+        return
+    stream = rgb.size * rgb.itemsize >= STREAM_BYTES
+    row = rgb[j]
+    if bg0 == bg1 and bg1 == bg2:
+        flat = row.reshape(-1)
+        if stream:
+            stream_fill(flat, 3 * a, 3 * b, bg0)
+        else:
+            for f in range(np.uint64(3 * a), np.uint64(3 * b)):
+                flat[f] = bg0
+    else:
+        for i in range(np.uint64(a), np.uint64(b)):
+            row[i, 0] = bg0; row[i, 1] = bg1; row[i, 2] = bg2
+    if want_depth:
+        drow = depth[j]
+        if stream:
+            stream_fill(drow, a, b, np.inf)
+        else:
+            for i in range(np.uint64(a), np.uint64(b)):
+                drow[i] = np.inf
 
 
 _madvise = None

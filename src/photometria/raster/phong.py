@@ -17,7 +17,6 @@ and with twenty of them it gives up and leaves the loop scalar.
 
 from __future__ import annotations
 
-
 import numpy as np
 from numba import njit
 
@@ -29,8 +28,7 @@ from ..shading.records import (FALLOFF_INVERSE_SQUARE, FALLOFF_NONE, L_COS_INNER
                                REFLECTION_CLASSIC)
 from .barycentrics import (barycentrics_at, row_coefficients, store_row_coefficients, stored_barycentrics_at,
                            triangle_corners)
-from .outputs import saturate
-from .streaming import STREAM_BYTES, stream_fill
+from .outputs import fill_background, saturate
 from .shade import phong_orient_ray
 
 MAX_WHOLE_EXPONENT = 4096.0  # as models.positive_power
@@ -272,40 +270,11 @@ def light_block(lights, li, nb, normalized, block_model, block_pw, block_whole, 
 
 
 @njit(cache=True, nogil=True)
-def _background_run(rgb, depth, j, a, b, bg0, bg1, bg2, want_depth, stream):
-    """Pixels a … b−1 of row j: the background colour, and depth +inf where it is wanted;
-    ``stream``: a grey background (the usual black among them) and the depth with streaming
-    stores (a frame larger than the caches, ``streaming.py``).
-
-    This and ``_gather_direct`` are functions of their own, not inlined: inside the shading
-    kernel their loops had to reload their arrays' addresses from the stack at every pixel. A
-    grey background is one value over the row's floats."""
-    if b <= a:
-        return
-    row = rgb[j]
-    if bg0 == bg1 and bg1 == bg2:
-        flat = row.reshape(-1)
-        if stream:
-            stream_fill(flat, 3 * a, 3 * b, bg0)
-        else:
-            for f in range(np.uint64(3 * a), np.uint64(3 * b)):
-                flat[f] = bg0
-    else:
-        for i in range(np.uint64(a), np.uint64(b)):
-            row[i, 0] = bg0; row[i, 1] = bg1; row[i, 2] = bg2
-    if want_depth:
-        drow = depth[j]
-        if stream:
-            stream_fill(drow, a, b, np.inf)
-        else:
-            for i in range(np.uint64(a), np.uint64(b)):
-                drow[i] = np.inf
-
-
-@njit(cache=True, nogil=True)
 def _gather_direct(g_tri, j, lo, hi, pix, PI, TRI, rgb, depth, bg0, bg1, bg2, want_depth):
     """One sample a pixel: row j's pixels lo … hi that hit into pix, PI, TRI (returns how many);
-    those that miss get the background (and depth +inf where wanted)."""
+    those that miss get the background (and depth +inf where wanted). A function of its own, not
+    inlined: inside the shading kernel its loop had to reload its arrays' addresses from the
+    stack at every pixel (so has ``outputs.fill_background``)."""
     n = np.uint64(0)
     row = g_tri[j]
     out = rgb[j]
@@ -366,7 +335,6 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
     # One sample a pixel and no AOVs: each pixel is written once, where its sample is known to
     # hit or miss, without the per-pixel sums (``direct``; their arrays are then placeholders).
     direct = S == 1 and not want_aovs
-    stream = rgb.size * 4 >= STREAM_BYTES  # the background filled with streaming stores
     sums = 1 if direct else W
     acc = np.zeros((sums, 21))
     hits = np.zeros(sums, dtype=np.int64)
@@ -405,7 +373,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                         hits[i] += 1
                         n += 1
         if n == 0:
-            _background_run(rgb, depth, j, 0, W, bgs0, bgs1, bgs2, want_depth, stream)
+            fill_background(rgb, depth, j, 0, W, bgs0, bgs1, bgs2, want_depth)
             if want_aovs:
                 for c in range(7):
                     if want[c]:
@@ -417,8 +385,8 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
         if not want_aovs:
             if direct:
                 # The background outside the span (inside it, the misses have it already).
-                _background_run(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth, stream)
-                _background_run(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth, stream)
+                fill_background(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth)
+                fill_background(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth)
             else:
                 for i in range(W):
                     acc[i, 0] = 0.0; acc[i, 1] = 0.0; acc[i, 2] = 0.0
@@ -439,7 +407,7 @@ def shade_phong_rows(j0, j1, gb, span, screen, mesh, lit, shadow, view, out):
                 if known or clipped[t] != 0:
                     for q in range(ku, eu):
                         i = PI[k0u + q]
-                        s = pix[k0 + q] - i * S
+                        s = pix[k0u + q] - i * S
                         R[R_L, q] = g_b1[j, i, s]
                         R[R_L + 1, q] = g_b2[j, i, s]
                 else:

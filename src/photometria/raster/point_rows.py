@@ -20,9 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..shading.records import SHADING_FLAT, SHADING_PHONG
-from .outputs import saturate
-from .phong import _background_run
-from .streaming import STREAM_BYTES
+from .outputs import fill_background, saturate
 from .shade import gouraud_side, interpolate_corners, vertex_side
 
 
@@ -32,7 +30,7 @@ def resolve_point_rows(j0, j1, gb, span, mesh, pts, view, out):
     them for a frame whose samples all read shading points (no Phong sample lit in resolve, no
     AOV but depth, no emitter): the bundles of raster/bundles.py. ``span`` (H, 2): no sample of
     row j outside pixels span[j, 0] … span[j, 1] is hit; the pixels outside it get the
-    background as a pixel of misses would (``phong._background_run``)."""
+    background as a pixel of misses would (``outputs.fill_background``)."""
     g_tri, g_b1, g_b2 = gb.tri, gb.b1, gb.b2
     F, P, NG, tri_shading = mesh.faces, mesh.positions, mesh.face_normals, mesh.tri_shading
     sample_point, tri_point, vert_point = pts.sample_point, pts.tri_point, pts.vert_point
@@ -63,16 +61,15 @@ def resolve_point_rows(j0, j1, gb, span, mesh, pts, view, out):
     bg0 = saturate((0.0 + S * background[0]) * inv_s)
     bg1 = saturate((0.0 + S * background[1]) * inv_s)
     bg2 = saturate((0.0 + S * background[2]) * inv_s)
-    stream = rgb.size * 4 >= STREAM_BYTES
     for j in range(j0, j1):
         n = 0
         lo = max(span[j, 0], 0)
         hi = min(span[j, 1], W - 1)
         if hi < lo:
-            _background_run(rgb, depth, j, 0, W, bg0, bg1, bg2, want_depth, stream)
+            fill_background(rgb, depth, j, 0, W, bg0, bg1, bg2, want_depth)
             continue
-        _background_run(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth, stream)
-        _background_run(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth, stream)
+        fill_background(rgb, depth, j, 0, lo, bg0, bg1, bg2, want_depth)
+        fill_background(rgb, depth, j, hi + 1, W, bg0, bg1, bg2, want_depth)
         for i in range(lo, hi + 1):
             hits[i] = 0
             for s in range(S):
