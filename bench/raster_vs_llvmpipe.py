@@ -339,11 +339,10 @@ def main(argv=None):
             # minute, and a ratio of two timings taken seconds apart cancels most of it.
             rounds = []
             for _ in range(args.rounds):
+                img = None  # the last round's image holds memory this round's frames would reuse
                 sec, img, stages, secs = time_photometria(scene, args.repeats, args.warmup, args.keep_frames)
                 peer = run_peer(peer_python, k, args.repeats, args.warmup, tmp, lp_threads, meshes)
                 rounds.append((sec, secs, stages, peer))
-                if len(rounds) < args.rounds:
-                    del img
             round_ratios = [r[0] * 1e3 / r[3]["ms"] for r in rounds]
             secs = [x for r in rounds for x in r[1]]
             stages = {n: statistics.median(r[2].get(n, 0.0) for r in rounds) for n in rounds[-1][2]}

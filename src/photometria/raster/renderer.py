@@ -53,14 +53,16 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
                     or not bool(np.isin(cs.materials[:, M_MODEL], RASTER_ROWS_CODES).all()))
     L = cs.lights.shape[0]
     inline_shadows = bool(st.shadows and ray_scene is not None and L > 0)
+    # Whether kernels other than the Phong rows (which work them out as they shade, from the
+    # triangles' screen corners: barycentrics.py) read the samples' barycentrics from the
+    # G-buffer: the rasterizer then writes them as it draws, instead of a pass of their own.
+    read_b = needs_points or inline_shadows
 
     view = view_key(cs, W, H, sample_off)
     g = reused_gbuffer(state, view)
     if g is None:
         keep_gbuffer(state, None, None)  # the kept buffers are redrawn: nothing is kept until they are
-        # The rasterizer writes the samples' barycentrics where kernels other than the Phong rows
-        # read them (they would cost a pass of their own afterwards).
-        g = rasterize(cs, W, H, sample_off, state, threads, barycentrics=needs_points or inline_shadows)
+        g = rasterize(cs, W, H, sample_off, state, threads, barycentrics=read_b)
         keep_gbuffer(state, view, g)
     tick("rasterize")
     reflection = REFLECTION_CLASSIC if st.reflection == "classic" else REFLECTION_NORMALIZED
@@ -96,14 +98,9 @@ def render_raster(cs, ray_scene, threads: int, progress=None, aovs=frozenset(), 
     rows = max(1, min(H, max(CHUNK_SAMPLES // max(W * S, 1), -(-H // (CHUNKS_PER_THREAD * threads)))))
     n_chunks = (H + rows - 1) // rows
 
-    # The Phong rows work out their samples' barycentrics as they shade (barycentrics.py); every
-    # other kernel reads them from the G-buffer, which fills them on first read.
-    if needs_points or inline_shadows:
-        gb = GBufferArrays(g.tri, g.b1, g.b2)
-    else:
-        gb = GBufferArrays(g.tri, g.raw_b1, g.raw_b2)
-    screen = ScreenSamples(g.screen, g.clipped, g.sample_off,
-                           needs_points or inline_shadows)
+    # A kept G-buffer drawn without them fills them on first read (GBuffer.b1).
+    gb = GBufferArrays(g.tri, g.b1, g.b2) if read_b else GBufferArrays(g.tri, g.raw_b1, g.raw_b2)
+    screen = ScreenSamples(g.screen, g.clipped, g.sample_off, read_b)
     mesh = RasterMesh(cs.faces, cs.positions, cs.normals, cs.face_normals, cs.tri_shading, cs.tri_material,
                       cs.tri_light)
     lit = Lighting(cs.materials, cs.lights, reflection, cs.ambient, area_lights, cs.n_area_lights > 0)
